@@ -1,0 +1,34 @@
+"""Exceptions and warnings that otmorph raises for bad input and numerical trouble."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class OtmorphError(ValueError):
+    """Base class of the errors otmorph reports to users."""
+
+
+class InputFileError(OtmorphError):
+    """An input file is missing, unreadable or does not hold what it should.
+
+    The message always names the file, what was expected and what was found.
+    """
+
+    def __init__(self, path: str | Path, problem: str):
+        self.path = str(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}")
+
+
+class ConfigError(OtmorphError):
+    """The workflow configuration is invalid; the message names the key."""
+
+    def __init__(self, key: str, problem: str):
+        self.key = key
+        self.problem = problem
+        super().__init__(f"config key '{key}': {problem}")
+
+
+class NumericalWarning(UserWarning):
+    """Numerical trouble (non-convergence, degenerate data); the message gives the figures."""

@@ -1,0 +1,1 @@
+"""File formats: scans, paint directories, images, artifacts."""

@@ -1,0 +1,163 @@
+"""Byte-deterministic, atomic artifact files.
+
+Every stage writes through these helpers so that
+
+* a file appears under its final name only once it is complete (written to a
+  temporary file in the same folder, flushed, then renamed), and an earlier
+  version stays intact if writing fails;
+* the same content always gives the same bytes: JSON with sorted keys and no
+  floats that depend on formatting state, ``.npz`` archives with fixed zip
+  timestamps and a stable member order.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import json
+import os
+import tempfile
+import zipfile
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from otmorph.errors import InputFileError
+
+# Zip's earliest representable date, used for every member so archives do not
+# depend on the clock.
+_FIXED_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
+
+    Parameters
+    ----------
+    path : str or Path
+        Final destination. Its parent folder is created if missing.
+    suffix : str, optional
+        Suffix of the temporary file (some writers choose the format by it);
+        defaults to the suffix of ``path``.
+
+    Notes
+    -----
+    On an exception the temporary file is removed and ``path`` is untouched.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(
+        prefix=f".{path.name}.",
+        suffix=suffix if suffix is not None else path.suffix,
+        dir=path.parent,
+    )
+    os.close(handle)
+    temporary_path = Path(temporary)
+    try:
+        yield temporary_path
+        with open(temporary_path, "rb+") as stream:
+            os.fsync(stream.fileno())
+        os.replace(temporary_path, path)
+    except BaseException:
+        temporary_path.unlink(missing_ok=True)
+        raise
+
+
+def write_bytes(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically."""
+    with atomic_path(path) as temporary:
+        temporary.write_bytes(data)
+
+
+def json_bytes(document: Any) -> bytes:
+    """Serialise ``document`` as canonical JSON (sorted keys, 2-space indent, final newline).
+
+    NaN and infinities are refused: they are not JSON and would hide trouble.
+    """
+    text = json.dumps(_plain(document), sort_keys=True, indent=2, allow_nan=False)
+    return (text + "\n").encode("utf-8")
+
+
+def write_json(path: str | Path, document: Any) -> None:
+    """Write ``document`` as canonical JSON to ``path`` atomically."""
+    write_bytes(path, json_bytes(document))
+
+
+def read_json(path: str | Path) -> Any:
+    """Read a JSON artifact; a missing or malformed file names the path."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputFileError(path, "file does not exist") from None
+    except json.JSONDecodeError as error:
+        raise InputFileError(path, f"not valid JSON ({error})") from None
+
+
+def npz_bytes(arrays: Mapping[str, np.ndarray]) -> bytes:
+    """Serialise named arrays as a deterministic, uncompressed ``.npz`` archive.
+
+    Members are written in sorted name order with fixed timestamps; the result
+    loads with :func:`numpy.load`.
+    """
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_STORED) as archive:
+        for name in sorted(arrays):
+            array = np.asarray(arrays[name])
+            if array.dtype == object:
+                raise ValueError(f"array '{name}' has dtype object; artifacts hold plain arrays")
+            member = io.BytesIO()
+            np.lib.format.write_array(member, np.ascontiguousarray(array), allow_pickle=False)
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=_FIXED_ZIP_TIME)
+            info.external_attr = 0o644 << 16
+            archive.writestr(info, member.getvalue())
+    return buffer.getvalue()
+
+
+def write_npz(path: str | Path, arrays: Mapping[str, np.ndarray]) -> None:
+    """Write named arrays to ``path`` as a deterministic ``.npz``, atomically."""
+    write_bytes(path, npz_bytes(arrays))
+
+
+def read_npz(path: str | Path) -> dict[str, np.ndarray]:
+    """Read every array of an ``.npz`` artifact into memory."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            return {name: archive[name] for name in archive.files}
+    except FileNotFoundError:
+        raise InputFileError(path, "file does not exist") from None
+    except (zipfile.BadZipFile, ValueError, OSError) as error:
+        raise InputFileError(path, f"not a readable .npz archive ({error})") from None
+
+
+def sha256_file(path: str | Path) -> str:
+    """Hex sha256 of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as stream:
+        for block in iter(lambda: stream.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _plain(value: Any) -> Any:
+    """Convert numpy scalars/arrays and paths inside ``value`` to JSON types."""
+    if isinstance(value, Mapping):
+        return {str(key): _plain(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(item) for item in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    if isinstance(value, Path):
+        return value.as_posix()
+    return value

@@ -1,0 +1,327 @@
+"""Scan loaders: one table of formats, one validated :class:`Scan` out.
+
+Supported inputs (by file suffix):
+
+========================  ===================================================
+``.ply``                  point cloud (``x y z``, optional ``red green blue``
+                          and ``label``); a PLY with faces is a mesh
+``.pcd``                  point cloud through open3d (no labels)
+``.xyz``, ``.txt``        text, whitespace or comma separated, ``#`` comments;
+                          3 columns ``x y z``, 4 ``x y z label``, 6
+                          ``x y z r g b`` or 7 ``x y z r g b label``
+``.npy``                  (n, 3) or (n, 4) array, the 4th column a label
+``.npz``                  ``points`` (n, 3), optional ``labels`` (n,),
+                          ``colors`` (n, 3)
+``.obj .stl .off .glb``   meshes, sampled on the surface by trimesh with a
+``.gltf``                 fixed seed
+a directory               one file per labelled part (``labels: parts``);
+                          the label is the part's index in sorted file-name
+                          order, its name the file's stem
+========================  ===================================================
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from otmorph.errors import InputFileError
+from otmorph.io.ply import read_ply_header, read_ply_vertices
+
+LABEL_MODES = ("none", "column", "parts")
+MESH_SUFFIXES = (".obj", ".stl", ".off", ".glb", ".gltf")
+POINT_SUFFIXES = (".ply", ".pcd", ".xyz", ".txt", ".npy", ".npz")
+_PLY_LABEL_NAMES = ("label", "labels", "scalar_label", "segment", "class")
+
+
+@dataclass(frozen=True)
+class Scan:
+    """One validated scan.
+
+    Attributes
+    ----------
+    points : (n, 3) float64
+        Coordinates in the file's units, all finite, n ≥ 1.
+    labels : (n,) int64 or None
+        Part label per point, or None when the scan is unlabelled.
+    colors : (n, 3) float32 or None
+        RGB in [0, 1] when the file has colours.
+    label_names : tuple of str or None
+        Names of the labels (index = label) where the input names them.
+    """
+
+    points: np.ndarray
+    labels: np.ndarray | None = None
+    colors: np.ndarray | None = None
+    label_names: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True)
+class _Raw:
+    points: np.ndarray
+    labels: np.ndarray | None = None
+    colors: np.ndarray | None = None
+
+
+def load_scan(
+    path: str | Path, labels: str = "none", mesh_samples: int = 20000, seed: int = 0
+) -> Scan:
+    """Load and validate one scan.
+
+    Parameters
+    ----------
+    path : str or Path
+        A file of a supported format, or a directory of part files.
+    labels : {"none", "column", "parts"}
+        ``none`` ignores labels in the file; ``column`` requires a label
+        column; ``parts`` requires a directory of part files.
+    mesh_samples : int
+        Points sampled on the surface of a mesh input (per part for parts).
+    seed : int
+        Seed of the surface sampling of meshes.
+
+    Raises
+    ------
+    InputFileError
+        Naming the file, what was expected and what was found.
+    """
+    if labels not in LABEL_MODES:
+        raise ValueError(f"labels: expected one of {LABEL_MODES}, received {labels!r}")
+    if mesh_samples < 1:
+        raise ValueError(f"mesh_samples: expected a positive count, received {mesh_samples}")
+    path = Path(path)
+    if not path.exists():
+        raise InputFileError(path, "scan does not exist")
+    if labels == "parts":
+        return _load_parts(path, mesh_samples, seed)
+    if path.is_dir():
+        raise InputFileError(
+            path, "is a directory; a directory of part files needs 'labels: parts'"
+        )
+    raw = _load_file(path, mesh_samples, seed)
+    if labels == "column" and raw.labels is None:
+        raise InputFileError(
+            path, "'labels: column' was asked for, but the file has no label column"
+        )
+    scan = Scan(
+        points=raw.points,
+        labels=raw.labels if labels == "column" else None,
+        colors=raw.colors,
+    )
+    _validate(path, scan)
+    return scan
+
+
+def _load_parts(directory: Path, mesh_samples: int, seed: int) -> Scan:
+    if not directory.is_dir():
+        raise InputFileError(directory, "'labels: parts' needs a directory of part files")
+    files = sorted(
+        entry
+        for entry in directory.iterdir()
+        if entry.is_file() and entry.suffix.lower() in POINT_SUFFIXES + MESH_SUFFIXES
+    )
+    if not files:
+        raise InputFileError(
+            directory,
+            f"no part files found; expected files ending in "
+            f"{', '.join(POINT_SUFFIXES + MESH_SUFFIXES)}",
+        )
+    points, labels, colors = [], [], []
+    for index, file in enumerate(files):
+        part = _load_file(file, mesh_samples, seed + index)
+        _validate(file, Scan(part.points, colors=part.colors))
+        points.append(part.points)
+        labels.append(np.full(len(part.points), index, dtype=np.int64))
+        colors.append(part.colors)
+    has_colors = all(color is not None for color in colors)
+    scan = Scan(
+        points=np.concatenate(points),
+        labels=np.concatenate(labels),
+        colors=np.concatenate(colors) if has_colors else None,
+        label_names=tuple(file.stem for file in files),
+    )
+    return scan
+
+
+def _load_file(path: Path, mesh_samples: int, seed: int) -> _Raw:
+    suffix = path.suffix.lower()
+    if suffix in MESH_SUFFIXES:
+        return _load_mesh(path, mesh_samples, seed)
+    loader = _LOADERS.get(suffix)
+    if loader is None:
+        raise InputFileError(
+            path,
+            f"unsupported scan format '{suffix}'; expected one of "
+            f"{', '.join(POINT_SUFFIXES + MESH_SUFFIXES)} or a directory of parts",
+        )
+    if path.stat().st_size == 0:
+        raise InputFileError(path, "scan file is empty (0 bytes)")
+    return loader(path, mesh_samples, seed)
+
+
+def _load_ply(path: Path, mesh_samples: int, seed: int) -> _Raw:
+    header = read_ply_header(path)
+    faces = header.element("face")
+    if faces is not None and faces.count > 0:
+        return _load_mesh(path, mesh_samples, seed)
+    vertices = read_ply_vertices(path)
+    missing = [axis for axis in "xyz" if axis not in vertices]
+    if missing:
+        raise InputFileError(
+            path, f"PLY vertices lack {', '.join(missing)}; found properties {sorted(vertices)}"
+        )
+    points = np.column_stack([vertices[axis].astype(np.float64) for axis in "xyz"])
+    label_key = next((name for name in _PLY_LABEL_NAMES if name in vertices), None)
+    labels = None
+    if label_key is not None:
+        labels = _integral_labels(path, vertices[label_key])
+    colors = None
+    if all(channel in vertices for channel in ("red", "green", "blue")):
+        stacked = np.column_stack([vertices[c] for c in ("red", "green", "blue")])
+        scale = 255.0 if np.issubdtype(stacked.dtype, np.integer) else 1.0
+        colors = (stacked.astype(np.float64) / scale).astype(np.float32)
+    return _Raw(points, labels, colors)
+
+
+def _load_pcd(path: Path, mesh_samples: int, seed: int) -> _Raw:
+    import open3d as o3d
+
+    cloud = o3d.io.read_point_cloud(str(path), format="pcd")
+    points = np.asarray(cloud.points, dtype=np.float64)
+    if len(points) == 0:
+        raise InputFileError(path, "PCD file holds no points (empty or unreadable)")
+    colors = np.asarray(cloud.colors, dtype=np.float32) if cloud.has_colors() else None
+    return _Raw(points, None, colors)
+
+
+def _load_text(path: Path, mesh_samples: int, seed: int) -> _Raw:
+    text = path.read_text(encoding="utf-8", errors="replace")
+    delimiter = "," if "," in text.split("\n", 1)[0] else None
+    rows = [line.split("#", 1)[0].strip() for line in text.splitlines()]
+    rows = [row for row in rows if row]
+    if not rows:
+        raise InputFileError(path, "scan file holds no points (only blank or comment lines)")
+    widths = {len(row.split(delimiter)) for row in rows[:1000]}
+    if len(widths) != 1:
+        raise InputFileError(
+            path, f"rows have differing column counts {sorted(widths)}; expected one of 3, 4, 6, 7"
+        )
+    try:
+        table = np.loadtxt(rows, delimiter=delimiter, dtype=np.float64, ndmin=2)
+    except ValueError as error:
+        raise InputFileError(path, f"cannot read numeric columns ({error})") from None
+    return _split_columns(path, table)
+
+
+def _load_npy(path: Path, mesh_samples: int, seed: int) -> _Raw:
+    try:
+        array = np.load(path, allow_pickle=False)
+    except (ValueError, OSError) as error:
+        raise InputFileError(path, f"not a readable .npy array ({error})") from None
+    if array.ndim != 2 or array.shape[1] not in (3, 4):
+        raise InputFileError(path, f"expected an (n, 3) or (n, 4) array, found shape {array.shape}")
+    return _split_columns(path, array.astype(np.float64))
+
+
+def _load_npz(path: Path, mesh_samples: int, seed: int) -> _Raw:
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            members = {name: archive[name] for name in archive.files}
+    except (ValueError, OSError) as error:
+        raise InputFileError(path, f"not a readable .npz archive ({error})") from None
+    if "points" not in members:
+        raise InputFileError(path, f"no 'points' array; found {sorted(members)}")
+    points = np.asarray(members["points"], dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise InputFileError(path, f"'points' must be (n, 3), found shape {points.shape}")
+    labels = members.get("labels")
+    if labels is not None:
+        if labels.shape != (len(points),):
+            raise InputFileError(
+                path, f"'labels' must be ({len(points)},), found shape {labels.shape}"
+            )
+        labels = _integral_labels(path, labels)
+    colors = members.get("colors")
+    if colors is not None:
+        if colors.shape != points.shape:
+            raise InputFileError(
+                path, f"'colors' must be ({len(points)}, 3), found shape {colors.shape}"
+            )
+        colors = colors.astype(np.float32)
+    return _Raw(points, labels, colors)
+
+
+def _load_mesh(path: Path, mesh_samples: int, seed: int) -> _Raw:
+    import trimesh
+
+    try:
+        loaded = trimesh.load(path, force="mesh", process=False)
+    except Exception as error:  # trimesh raises many types for corrupt files
+        raise InputFileError(
+            path, f"not a readable mesh ({type(error).__name__}: {error})"
+        ) from None
+    faces = getattr(loaded, "faces", None)
+    if faces is None or len(faces) == 0:
+        raise InputFileError(path, "mesh has no faces; cannot sample its surface")
+    if not loaded.area > 0:
+        raise InputFileError(path, f"mesh surface area is {loaded.area}; cannot sample it")
+    points, _ = trimesh.sample.sample_surface(loaded, mesh_samples, seed=seed)
+    return _Raw(np.asarray(points, dtype=np.float64))
+
+
+def _split_columns(path: Path, table: np.ndarray) -> _Raw:
+    columns = table.shape[1]
+    if columns not in (3, 4, 6, 7):
+        raise InputFileError(
+            path,
+            f"expected 3 (x y z), 4 (x y z label), 6 (x y z r g b) or 7 (x y z r g b label) "
+            f"columns, found {columns}",
+        )
+    points = table[:, :3]
+    labels = _integral_labels(path, table[:, -1]) if columns in (4, 7) else None
+    colors = None
+    if columns in (6, 7):
+        colors = table[:, 3:6]
+        if np.nanmax(colors, initial=0.0) > 1.0:
+            colors = colors / 255.0
+        colors = colors.astype(np.float32)
+    return _Raw(np.ascontiguousarray(points), labels, colors)
+
+
+def _integral_labels(path: Path, values: np.ndarray) -> np.ndarray:
+    values = np.asarray(values)
+    if np.issubdtype(values.dtype, np.floating):
+        if not np.all(np.isfinite(values)) or np.any(values != np.round(values)):
+            raise InputFileError(path, "label column holds non-integer values")
+    return values.astype(np.int64)
+
+
+def _validate(path: Path, scan: Scan) -> None:
+    points = scan.points
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise InputFileError(path, f"expected (n, 3) coordinates, found shape {points.shape}")
+    if len(points) == 0:
+        raise InputFileError(path, "scan holds no points")
+    finite = np.isfinite(points).all(axis=1)
+    if not finite.all():
+        bad = np.flatnonzero(~finite)
+        raise InputFileError(
+            path,
+            f"{len(bad)} of {len(points)} points have non-finite coordinates "
+            f"(NaN or infinity), first at point {bad[0]}",
+        )
+    if scan.colors is not None and not np.isfinite(scan.colors).all():
+        raise InputFileError(path, "colour columns hold non-finite values")
+
+
+_LOADERS: dict[str, Callable[[Path, int, int], _Raw]] = {
+    ".ply": _load_ply,
+    ".pcd": _load_pcd,
+    ".xyz": _load_text,
+    ".txt": _load_text,
+    ".npy": _load_npy,
+    ".npz": _load_npz,
+}

@@ -1,0 +1,1 @@
+"""Car paints: slice grid, colour spaces, statistics, reconstruction, mixing (chapters 2–3)."""

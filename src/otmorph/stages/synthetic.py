@@ -1,0 +1,96 @@
+"""Stages that generate the embedded synthetic dataset."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from otmorph.io.artifacts import write_npz
+from otmorph.io.paints import write_paint_directory
+from otmorph.io.ply import write_ply
+from otmorph.stages.logs import stage_logger
+from otmorph.synthetic.paints import synthetic_paint
+from otmorph.synthetic.plants import PlantModel, synthetic_scan
+
+
+def generate_plant_scan(
+    times: list[float],
+    index: int,
+    preset: str,
+    seed: int,
+    labels: str,
+    decay: bool,
+    output: str | Path,
+    truth: str | Path,
+) -> None:
+    """Write scan ``index`` of a synthetic sequence as PLY, and its truth as ``.npz``.
+
+    Parameters
+    ----------
+    times : list of float
+        All scan times of the sequence (the plant is built around them).
+    index : int
+        Which scan to write.
+    preset, seed, labels, decay
+        See :class:`otmorph.synthetic.PlantModel` and
+        :func:`otmorph.synthetic.synthetic_scan`.
+    output : path
+        Binary PLY with float ``x y z`` and, unless ``labels == "none"``, int ``label``.
+    truth : path
+        ``.npz`` with ``true_points`` (n, 3) float64 and ``true_labels`` (n,) int64.
+    """
+    model = PlantModel(times, preset=preset, seed=seed, decay=decay)
+    scan = synthetic_scan(model, index, labels=labels)
+    properties = {
+        "x": scan.points[:, 0].astype(np.float32),
+        "y": scan.points[:, 1].astype(np.float32),
+        "z": scan.points[:, 2].astype(np.float32),
+    }
+    if scan.labels is not None:
+        properties["label"] = scan.labels.astype(np.int32)
+    write_ply(
+        output, properties, comments=(f"otmorph synthetic plant, scan {index}, time {scan.time!r}",)
+    )
+    write_npz(
+        truth,
+        {
+            "true_points": scan.true_points,
+            "true_labels": scan.true_labels,
+            "time": np.array(scan.time),
+        },
+    )
+    stage_logger().info(
+        "synthetic scan %d at time %s: %d points, %d parts",
+        index,
+        scan.time,
+        len(scan.points),
+        len(np.unique(scan.true_labels)),
+    )
+
+
+def generate_paint(model: str, preset: str, seed: int, output: str | Path) -> None:
+    """Write a synthetic paint directory (built beside ``output``, then renamed onto it)."""
+    output = Path(output)
+    paint = synthetic_paint(model, preset=preset, seed=seed)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{output.name}.", dir=output.parent))
+    try:
+        write_paint_directory(staging, paint)
+        if output.exists():
+            shutil.rmtree(output)
+        os.replace(staging, output)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    stage_logger().info(
+        "synthetic paint %s (%s): %d slices of %d×%d",
+        model,
+        preset,
+        paint.grid.num_slices,
+        paint.flakes.shape[2],
+        paint.flakes.shape[1],
+    )

@@ -1,0 +1,100 @@
+# Input functions and names shared by the rules. The checks below run when the
+# workflow is parsed, before any job starts.
+import otmorph.config as otmorph_config
+from otmorph.errors import ConfigError
+
+try:
+    otmorph_config.check_config(config)
+except ConfigError as error:
+    raise WorkflowError(f"invalid configuration: {error}") from None
+
+MISSING_INPUTS = otmorph_config.missing_inputs(config)
+if MISSING_INPUTS:
+    raise WorkflowError(
+        "input paths do not exist:\n"
+        + "\n".join(f"  config key '{key}': '{path}'" for key, path in MISSING_INPUTS)
+    )
+
+SYNTHETIC = config["synthetic"]
+SYNTHETIC_DIRECTORY = SYNTHETIC["directory"]
+ENVIRONMENT = "../../envs/otmorph.yaml"
+
+
+def names_pattern(names):
+    """A wildcard constraint matching exactly ``names`` (never matching when empty)."""
+    return "|".join(re.escape(name) for name in sorted(names)) or "(?!)"
+
+
+wildcard_constraints:
+    sequence=names_pattern(config["plants"]),
+    paint=names_pattern(config["paints"]),
+    synthetic_sequence=names_pattern(SYNTHETIC["plants"]),
+    synthetic_paint=names_pattern(SYNTHETIC["paints"]),
+    index=r"\d{3}",
+
+
+def scan_indices(sequence):
+    return [f"{index:03d}" for index in range(len(config["plants"][sequence]["scans"]))]
+
+
+def scan_entry(wildcards):
+    return config["plants"][wildcards.sequence]["scans"][int(wildcards.index)]
+
+
+def scan_input(wildcards):
+    return scan_entry(wildcards)["path"]
+
+
+def scan_summaries(wildcards):
+    return expand(
+        "results/plants/{sequence}/ingest/scan_{index}.json",
+        sequence=wildcards.sequence,
+        index=scan_indices(wildcards.sequence),
+    )
+
+
+def scan_times(wildcards):
+    return [scan["time"] for scan in config["plants"][wildcards.sequence]["scans"]]
+
+
+def sequence_setting(name):
+    """An input function returning ``config["plants"][sequence][name]``."""
+
+    def setting(wildcards):
+        return config["plants"][wildcards.sequence][name]
+
+    return setting
+
+
+def synthetic_plant_times(wildcards):
+    return [
+        scan["time"] for scan in config["plants"][wildcards.synthetic_sequence]["scans"]
+    ]
+
+
+def synthetic_plant_setting(name):
+    def setting(wildcards):
+        return SYNTHETIC["plants"][wildcards.synthetic_sequence][name]
+
+    return setting
+
+
+def synthetic_paint_setting(name):
+    def setting(wildcards):
+        return SYNTHETIC["paints"][wildcards.synthetic_paint][name]
+
+    return setting
+
+
+def paint_input(wildcards):
+    return config["paints"][wildcards.paint]["path"]
+
+
+def final_outputs():
+    outputs = expand(
+        "results/plants/{sequence}/ingest/sequence.json", sequence=config["plants"]
+    )
+    outputs += expand(
+        "results/paints/{paint}/ingest/paint.json", paint=config["paints"]
+    )
+    return outputs

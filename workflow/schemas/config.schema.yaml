@@ -1,0 +1,120 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: otmorph workflow configuration
+description: >
+  What to process. Paths are relative to the working directory. Runtime
+  choices (cores, resources, directory) belong on the command line or in a
+  profile, never here.
+type: object
+additionalProperties: false
+properties:
+  seed:
+    description: Seed of every random choice the workflow makes (mesh surface sampling).
+    type: integer
+    minimum: 0
+    default: 0
+  synthetic:
+    description: >
+      Inputs the workflow generates itself. Each synthetic plant sequence
+      writes its scans to <directory>/plants/<sequence>/scan_NNN.ply at the
+      times listed under plants.<sequence>.scans; each synthetic paint
+      writes the paint directory <directory>/paints/<paint>.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      directory:
+        type: string
+        minLength: 1
+        default: resources/synthetic
+      plants:
+        type: object
+        default: {}
+        propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          properties:
+            preset: {type: string, enum: [ci, large], default: ci}
+            seed: {type: integer, minimum: 0, default: 0}
+            labels:
+              description: Labels written into the scans.
+              type: string
+              enum: [consistent, inconsistent, none]
+              default: consistent
+            decay: {type: boolean, default: false, description: Lose one leaf between the last two scans.}
+      paints:
+        type: object
+        default: {}
+        propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [model]
+          properties:
+            model: {type: string, enum: [sparkling_brown, weak_blue, flip_flop]}
+            preset: {type: string, enum: [ci, full], default: ci}
+            seed: {type: integer, minimum: 0, default: 0}
+  plants:
+    description: Scan sequences of growing plants, one entry per sequence.
+    type: object
+    default: {}
+    propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [scans]
+      properties:
+        scans:
+          description: The scans in time order (strictly increasing times).
+          type: array
+          minItems: 2
+          items:
+            type: object
+            additionalProperties: false
+            required: [path, time]
+            properties:
+              path: {type: string, minLength: 1}
+              time: {type: number}
+        labels:
+          description: none (geometry only), column (a label column in each file) or parts (a directory of part files per scan).
+          type: string
+          enum: [none, column, parts]
+          default: none
+        up_axis: {type: string, enum: [x, y, z], default: z}
+        mesh_samples:
+          description: Points sampled on the surface of a mesh input.
+          type: integer
+          minimum: 1
+          default: 20000
+  paints:
+    description: Measured paints, each a paint directory.
+    type: object
+    default: {}
+    propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [path]
+      properties:
+        path: {type: string, minLength: 1}
+  mixes:
+    description: Mixes of two or more paints, with the weight vectors to realise.
+    type: object
+    default: {}
+    propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [paints, weights]
+      properties:
+        paints:
+          type: array
+          minItems: 2
+          items: {type: string}
+        weights:
+          description: Weight vectors, one weight per paint, each summing to 1 (values outside [0, 1] extrapolate).
+          type: array
+          minItems: 1
+          items:
+            type: array
+            items: {type: number}
