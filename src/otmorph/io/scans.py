@@ -199,11 +199,11 @@ def _load_pcd(path: Path, mesh_samples: int, seed: int) -> _Raw:
 
 def _load_text(path: Path, mesh_samples: int, seed: int) -> _Raw:
     text = path.read_text(encoding="utf-8", errors="replace")
-    delimiter = "," if "," in text.split("\n", 1)[0] else None
     rows = [line.split("#", 1)[0].strip() for line in text.splitlines()]
     rows = [row for row in rows if row]
     if not rows:
         raise InputFileError(path, "scan file holds no points (only blank or comment lines)")
+    delimiter = "," if "," in rows[0] else None
     widths = {len(row.split(delimiter)) for row in rows[:1000]}
     if len(widths) != 1:
         raise InputFileError(

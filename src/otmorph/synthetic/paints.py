@@ -165,14 +165,13 @@ def synthetic_paint(model: str, preset: str = "ci", seed: int = 0) -> PaintMeasu
     hue = paint.hue_deg + rng.normal(0.0, paint.hue_spread_deg, flake_count)
     saturation = np.clip(paint.saturation + rng.normal(0.0, 0.08, flake_count), 0.0, 1.0)
     brightness = paint.flake_intensity * np.exp(rng.normal(0.0, 0.35, flake_count))
-    sigma = np.radians(paint.lifetime_deg) / (2.0 * np.sqrt(2.0 * np.log(2.0)))
 
     angles = resolution.grid.slice_angles()
     flakes = np.empty((len(angles), resolution.size, resolution.size, 3), dtype=np.float32)
     for index, (theta_f, theta_i) in enumerate(angles):
         half_vector = np.array([np.sin(theta_f), 0.0, np.cos(theta_f)])
         delta = np.arccos(np.clip(normals @ half_vector, -1.0, 1.0))
-        response = np.exp(-0.5 * (delta / sigma) ** 2) * (1.0 - 0.35 * np.sin(theta_i) ** 2)
+        response = flake_response(delta, paint.lifetime_deg) * (1.0 - 0.35 * np.sin(theta_i) ** 2)
         shifted_hue = hue + paint.hue_shift_deg * (theta_f + theta_i) / (0.5 * np.pi)
         colors = _hsv_to_rgb(shifted_hue, saturation)
         background = np.abs(rng.normal(0.0, 0.004, (pixels, 3)))
@@ -193,6 +192,16 @@ def synthetic_paint(model: str, preset: str = "ci", seed: int = 0) -> PaintMeasu
         color_table=table.astype(np.float32),
         flakes=flakes,
     )
+
+
+def flake_response(delta: np.ndarray, lifetime_deg: float) -> np.ndarray:
+    """Relative radiance of a mirror flake whose normal is ``delta`` radians from the half vector.
+
+    A Gaussian in ``delta`` whose full width at half maximum is the angular
+    lifetime ``lifetime_deg`` (degrees); 1 at ``delta = 0``.
+    """
+    sigma = np.radians(lifetime_deg) / (2.0 * np.sqrt(2.0 * np.log(2.0)))
+    return np.exp(-0.5 * (np.asarray(delta) / sigma) ** 2)
 
 
 def _hsv_to_rgb(hue_deg: np.ndarray, saturation: np.ndarray) -> np.ndarray:

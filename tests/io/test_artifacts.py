@@ -1,0 +1,55 @@
+import json
+
+import numpy as np
+import pytest
+
+from otmorph.errors import InputFileError
+from otmorph.io.artifacts import (
+    atomic_path,
+    npz_bytes,
+    read_json,
+    read_npz,
+    sha256_file,
+    write_json,
+    write_npz,
+)
+
+
+def test_npz_is_byte_deterministic_and_loads(tmp_path, rng):
+    arrays = {"b": rng.random((5, 3)), "a": np.arange(4, dtype=np.int64)}
+    first = npz_bytes(arrays)
+    second = npz_bytes({"a": arrays["a"], "b": arrays["b"]})  # other insertion order
+    assert first == second
+    write_npz(tmp_path / "x.npz", arrays)
+    loaded = read_npz(tmp_path / "x.npz")
+    assert set(loaded) == {"a", "b"}
+    np.testing.assert_array_equal(loaded["b"], arrays["b"])
+
+
+def test_json_is_canonical_and_refuses_nan(tmp_path):
+    write_json(tmp_path / "a.json", {"b": np.float64(1.5), "a": [np.int64(2)]})
+    text = (tmp_path / "a.json").read_text()
+    assert text.index('"a"') < text.index('"b"')
+    assert json.loads(text) == {"a": [2], "b": 1.5}
+    with pytest.raises(ValueError):
+        write_json(tmp_path / "nan.json", {"x": float("nan")})
+    assert not (tmp_path / "nan.json").exists()
+
+
+def test_atomic_write_keeps_earlier_file_on_failure(tmp_path):
+    target = tmp_path / "artifact.json"
+    write_json(target, {"version": 1})
+    before = sha256_file(target)
+    with pytest.raises(RuntimeError), atomic_path(target) as temporary:
+        temporary.write_text("partial")
+        raise RuntimeError("writer crashed")
+    assert sha256_file(target) == before
+    assert [p.name for p in tmp_path.iterdir()] == ["artifact.json"]
+
+
+def test_read_errors_name_the_file(tmp_path):
+    with pytest.raises(InputFileError, match="missing.json"):
+        read_json(tmp_path / "missing.json")
+    (tmp_path / "bad.npz").write_bytes(b"not a zip")
+    with pytest.raises(InputFileError, match="bad.npz"):
+        read_npz(tmp_path / "bad.npz")

@@ -1,0 +1,146 @@
+"""Every scan format, its labels and colours, and the errors for bad scans."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from otmorph.errors import InputFileError
+from otmorph.io.ply import write_ply
+from otmorph.io.scans import load_scan
+from tests.conftest import TOMATO
+
+
+@pytest.fixture
+def cloud(rng):
+    points = rng.normal(size=(200, 3)) * 10.0
+    labels = rng.integers(0, 5, 200)
+    colors = rng.random((200, 3)).astype(np.float32)
+    return points, labels, colors
+
+
+def test_ply_with_labels_and_colours(tmp_path, cloud):
+    points, labels, colors = cloud
+    write_ply(
+        tmp_path / "s.ply",
+        {
+            "x": points[:, 0],
+            "y": points[:, 1],
+            "z": points[:, 2],
+            "red": np.round(colors[:, 0] * 255).astype(np.uint8),
+            "green": np.round(colors[:, 1] * 255).astype(np.uint8),
+            "blue": np.round(colors[:, 2] * 255).astype(np.uint8),
+            "label": labels.astype(np.int32),
+        },
+    )
+    scan = load_scan(tmp_path / "s.ply", labels="column")
+    np.testing.assert_array_equal(scan.points, points)
+    np.testing.assert_array_equal(scan.labels, labels)
+    np.testing.assert_allclose(scan.colors, colors, atol=0.5 / 255 + 1e-6)
+    assert load_scan(tmp_path / "s.ply").labels is None  # labels: none ignores them
+
+
+@pytest.mark.parametrize(("columns", "delimiter"), [(3, " "), (4, " "), (6, ","), (7, "\t")])
+def test_text_columns(tmp_path, cloud, columns, delimiter):
+    points, labels, colors = cloud
+    table = {
+        3: points,
+        4: np.column_stack([points, labels]),
+        6: np.column_stack([points, colors]),
+        7: np.column_stack([points, colors, labels]),
+    }[columns]
+    path = tmp_path / "s.xyz"
+    np.savetxt(path, table, delimiter=delimiter, header="x y z ...", fmt="%.17g")
+    scan = load_scan(path, labels="column" if columns in (4, 7) else "none")
+    np.testing.assert_array_equal(scan.points, points)
+    if columns in (4, 7):
+        np.testing.assert_array_equal(scan.labels, labels)
+    assert (scan.colors is not None) == (columns in (6, 7))
+
+
+def test_npy_npz_and_pcd(tmp_path, cloud):
+    import open3d as o3d
+
+    points, labels, colors = cloud
+    np.save(tmp_path / "a.npy", np.column_stack([points, labels]))
+    scan = load_scan(tmp_path / "a.npy", labels="column")
+    np.testing.assert_array_equal(scan.labels, labels)
+    np.savez(tmp_path / "b.npz", points=points, labels=labels, colors=colors)
+    scan = load_scan(tmp_path / "b.npz", labels="column")
+    np.testing.assert_array_equal(scan.points, points)
+    np.testing.assert_array_equal(scan.colors, colors)
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    o3d.io.write_point_cloud(str(tmp_path / "c.pcd"), pcd)
+    np.testing.assert_allclose(load_scan(tmp_path / "c.pcd").points, points, rtol=1e-6)
+
+
+@pytest.mark.parametrize("suffix", [".obj", ".stl", ".ply"])
+def test_meshes_are_sampled_deterministically_on_the_surface(tmp_path, suffix):
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=5.0)
+    sphere.export(tmp_path / f"m{suffix}")
+    first = load_scan(tmp_path / f"m{suffix}", mesh_samples=500, seed=3)
+    second = load_scan(tmp_path / f"m{suffix}", mesh_samples=500, seed=3)
+    assert first.points.shape == (500, 3)
+    np.testing.assert_array_equal(first.points, second.points)
+    radii = np.linalg.norm(first.points, axis=1)
+    assert radii.max() <= 5.0 + 1e-9 and radii.min() > 4.9  # on the faceted sphere
+
+
+def test_part_directory_labels_by_sorted_name(tmp_path, rng):
+    parts = tmp_path / "day1"
+    parts.mkdir()
+    np.savetxt(parts / "b_leaf.xyz", rng.normal(size=(30, 3)))
+    np.savetxt(parts / "a_stem.xyz", rng.normal(size=(20, 3)))
+    scan = load_scan(parts, labels="parts")
+    assert scan.label_names == ("a_stem", "b_leaf")
+    np.testing.assert_array_equal(np.bincount(scan.labels), [20, 30])
+
+
+def test_mesh_without_faces_is_refused(tmp_path):
+    (tmp_path / "empty.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n")
+    with pytest.raises(InputFileError, match=r"empty\.obj.*no faces"):
+        load_scan(tmp_path / "empty.obj")
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "message"),
+    [
+        ("empty.xyz", "", "empty"),
+        ("comments.xyz", "# only a comment\n\n", "no points"),
+        ("nan.xyz", "1 2 3\nnan 2 3\n", "non-finite"),
+        ("inf.txt", "1 2 3\n1 inf 3\n", "non-finite"),
+        ("five.xyz", "1 2 3 4 5\n", "found 5"),
+        ("two.xyz", "1 2\n", "found 2"),
+        ("ragged.xyz", "1 2 3\n1 2 3 4\n", "differing column counts"),
+        ("words.xyz", "1 2 x\n", "numeric"),
+        ("float_label.xyz", "1 2 3 0.5\n", "non-integer"),
+        ("scan.las", "1 2 3\n", "unsupported scan format"),
+    ],
+)
+def test_bad_scans_name_file_and_problem(tmp_path, name, content, message):
+    (tmp_path / name).write_text(content)
+    with pytest.raises(InputFileError, match=message) as error:
+        load_scan(tmp_path / name, labels="column" if "label" in name else "none")
+    assert name in str(error.value)
+
+
+def test_missing_file_and_missing_label_column(tmp_path):
+    with pytest.raises(InputFileError, match=r"absent\.ply: scan does not exist"):
+        load_scan(tmp_path / "absent.ply")
+    np.savetxt(tmp_path / "plain.xyz", np.ones((3, 3)))
+    with pytest.raises(InputFileError, match="no label column"):
+        load_scan(tmp_path / "plain.xyz", labels="column")
+    with pytest.raises(InputFileError, match="labels: parts"):
+        load_scan(tmp_path, labels="none")
+
+
+@pytest.mark.skipif(not TOMATO.is_dir(), reason="shared/data/tomato4d is not present")
+@pytest.mark.parametrize(
+    ("name", "count"),
+    [("03-05.xyz", 24795), ("03-06.xyz", 50000), ("03-08.ply", 179757), ("03-10.ply", 261379)],
+)
+def test_real_tomato_scans(name, count):
+    scan = load_scan(TOMATO / name)
+    assert scan.points.shape == (count, 3)
+    assert np.isfinite(scan.points).all()
+    extent = scan.points.max(axis=0) - scan.points.min(axis=0)
+    assert 10 < extent.max() < 1000  # millimetres: a seedling, not metres or microns
