@@ -20,6 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 GOLDEN_FILE = ROOT / "tests" / "goldens" / "ci.sha256"
 # Logs hold timings and Snakemake's bookkeeping is its own; everything else is an artifact.
 EXCLUDED_TOP_FOLDERS = ("results/logs",)
+SNAKEMAKE_MARKERS = (".snakemake_timestamp",)
 
 
 def run_default_workflow(directory: Path, cores: int = 2, extra: tuple[str, ...] = ()) -> None:
@@ -45,12 +46,16 @@ def run_default_workflow(directory: Path, cores: int = 2, extra: tuple[str, ...]
 
 
 def artifact_checksums(directory: Path) -> dict[str, str]:
-    """sha256 of every artifact file under ``results/`` and ``resources/`` (posix relative paths)."""
+    """sha256 of every artifact under ``results/`` and ``resources/``, by relative path."""
     checksums = {}
     for top in ("results", "resources"):
         for path in sorted((directory / top).rglob("*")):
             relative = path.relative_to(directory).as_posix()
-            if path.is_file() and not relative.startswith(EXCLUDED_TOP_FOLDERS):
+            if (
+                path.is_file()
+                and not relative.startswith(EXCLUDED_TOP_FOLDERS)
+                and path.name not in SNAKEMAKE_MARKERS
+            ):
                 checksums[relative] = sha256_file(path)
     return checksums
 

@@ -48,8 +48,8 @@ def test_atomic_write_keeps_earlier_file_on_failure(tmp_path):
 
 
 def test_read_errors_name_the_file(tmp_path):
-    with pytest.raises(InputFileError, match="missing.json"):
+    with pytest.raises(InputFileError, match=r"missing\.json"):
         read_json(tmp_path / "missing.json")
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
-    with pytest.raises(InputFileError, match="bad.npz"):
+    with pytest.raises(InputFileError, match=r"bad\.npz"):
         read_npz(tmp_path / "bad.npz")

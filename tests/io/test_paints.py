@@ -40,14 +40,14 @@ def test_missing_slice(paint_directory):
 
 def test_extra_slice(paint_directory):
     shutil.copy(paint_directory / "flakes" / "0000.exr", paint_directory / "flakes" / "0006.exr")
-    with pytest.raises(InputFileError, match="unexpected slices beyond the grid 0006.exr"):
+    with pytest.raises(InputFileError, match=r"unexpected slices beyond the grid 0006\.exr"):
         read_paint_directory(paint_directory)
 
 
 def test_png_slice_where_float_exr_expected(paint_directory):
     (paint_directory / "flakes" / "0002.exr").unlink()
     (paint_directory / "flakes" / "0002.png").write_bytes(b"")
-    with pytest.raises(InputFileError, match="missing 0002.exr"):
+    with pytest.raises(InputFileError, match=r"missing 0002\.exr"):
         read_paint_directory(paint_directory)
 
 
