@@ -76,7 +76,8 @@ SCAN_CASES = {
     ),
     "corrupt PLY": (
         lambda folder, rng: (folder / "bad/1.ply").write_bytes(
-            b"ply\nformat binary_little_endian 1.0\nelement vertex 5\nproperty flaot x\nend_header\n"
+            b"ply\nformat binary_little_endian 1.0\nelement vertex 5\n"
+            b"property flaot x\nend_header\n"
         ),
         "bad/1.ply",
         "unsupported property",
