@@ -78,3 +78,20 @@ def test_full_preset_matches_axf_data():
     assert preset.size == 480 and preset.grid.num_slices >= 60
     raw_bytes = preset.grid.num_slices * preset.size**2 * 3 * 4
     assert 180e6 < raw_bytes < 200e6  # the thesis' 183.6 MB flake BTF
+
+
+def test_flake_colours_follow_hsv():
+    from otmorph.synthetic.paints import _hsv_to_rgb
+
+    generator = np.random.default_rng(3)
+    hues, saturations = generator.uniform(-90, 450, 500), generator.random(500)
+    expected = (
+        np.array(
+            [
+                colorsys.hsv_to_rgb((h % 360) / 360, s, 1.0)
+                for h, s in zip(hues, saturations, strict=True)
+            ]
+        )
+        ** 2.2
+    )
+    np.testing.assert_allclose(_hsv_to_rgb(hues, saturations), expected, atol=1e-12)

@@ -105,22 +105,29 @@ def npz_bytes(arrays: Mapping[str, np.ndarray]) -> bytes:
     loads with :func:`numpy.load`.
     """
     buffer = io.BytesIO()
-    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_STORED) as archive:
-        for name in sorted(arrays):
-            array = np.asarray(arrays[name])
-            if array.dtype == object:
-                raise ValueError(f"array '{name}' has dtype object; artifacts hold plain arrays")
-            member = io.BytesIO()
-            np.lib.format.write_array(member, np.ascontiguousarray(array), allow_pickle=False)
-            info = zipfile.ZipInfo(f"{name}.npy", date_time=_FIXED_ZIP_TIME)
-            info.external_attr = 0o644 << 16
-            archive.writestr(info, member.getvalue())
+    _write_npz_stream(buffer, arrays)
     return buffer.getvalue()
 
 
 def write_npz(path: str | Path, arrays: Mapping[str, np.ndarray]) -> None:
-    """Write named arrays to ``path`` as a deterministic ``.npz``, atomically."""
-    write_bytes(path, npz_bytes(arrays))
+    """Write named arrays to ``path`` as a deterministic ``.npz``, atomically.
+
+    The archive streams to disk, so memory stays at the arrays' own size.
+    """
+    with atomic_path(path) as temporary, open(temporary, "wb") as stream:
+        _write_npz_stream(stream, arrays)
+
+
+def _write_npz_stream(stream, arrays: Mapping[str, np.ndarray]) -> None:
+    with zipfile.ZipFile(stream, "w", compression=zipfile.ZIP_STORED) as archive:
+        for name in sorted(arrays):
+            array = np.asarray(arrays[name])
+            if array.dtype == object:
+                raise ValueError(f"array '{name}' has dtype object; artifacts hold plain arrays")
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=_FIXED_ZIP_TIME)
+            info.external_attr = 0o644 << 16
+            with archive.open(info, "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.ascontiguousarray(array), allow_pickle=False)
 
 
 def read_npz(path: str | Path) -> dict[str, np.ndarray]:

@@ -16,7 +16,6 @@ Values are linear Rec.709 RGB (D65), non-negative.
 
 from __future__ import annotations
 
-import colorsys
 from dataclasses import dataclass
 
 import numpy as np
@@ -205,7 +204,14 @@ def flake_response(delta: np.ndarray, lifetime_deg: float) -> np.ndarray:
 
 
 def _hsv_to_rgb(hue_deg: np.ndarray, saturation: np.ndarray) -> np.ndarray:
-    """(n,) hue in degrees, (n,) saturation → (n, 3) linear RGB at value 1."""
-    hue = np.mod(hue_deg, 360.0) / 360.0
-    rgb = np.array([colorsys.hsv_to_rgb(h, s, 1.0) for h, s in zip(hue, saturation, strict=True)])
-    return rgb.reshape(-1, 3) ** 2.2  # the HSV ramp is perceptual; flakes are linear
+    """(n,) hue in degrees, (n,) saturation → (n, 3) linear RGB at value 1.
+
+    The HSV ramp is perceptual (gamma-encoded); flakes are linear, hence the 2.2 power.
+    """
+    sector = np.mod(np.asarray(hue_deg, dtype=np.float64), 360.0) / 60.0
+    saturation = np.asarray(saturation, dtype=np.float64)
+    # Distance of each channel's hue centre (R 0°, G 120°, B 240°), HSV's piecewise ramp.
+    k = np.mod(np.array([5.0, 3.0, 1.0])[None, :] + sector[:, None], 6.0)
+    ramp = np.clip(np.minimum(k, 4.0 - k), 0.0, 1.0)
+    rgb = 1.0 - saturation[:, None] * ramp
+    return rgb**2.2
