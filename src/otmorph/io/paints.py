@@ -24,6 +24,7 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -88,8 +89,17 @@ class PaintMeasurement:
         }
 
 
-def read_paint_directory(path: str | Path) -> PaintMeasurement:
+def read_paint_directory(
+    path: str | Path, on_slice: Callable[[int, int], None] | None = None
+) -> PaintMeasurement:
     """Read and validate a paint directory.
+
+    Parameters
+    ----------
+    path : str or Path
+        The paint directory.
+    on_slice : callable, optional
+        Called with (slices read, slice count) after each slice (progress).
 
     Raises
     ------
@@ -108,7 +118,7 @@ def read_paint_directory(path: str | Path) -> PaintMeasurement:
     _check_rgb(directory / "color_table.exr", color_table)
     color_table = color_table[:, :, :3]
     _check_values(directory / "color_table.exr", color_table)
-    flakes = _read_slices(directory / "flakes", parameters["grid"])
+    flakes = _read_slices(directory / "flakes", parameters["grid"], on_slice)
     return PaintMeasurement(color_table=color_table, flakes=flakes, **parameters)
 
 
@@ -178,7 +188,7 @@ def _number(path, key, value, minimum=None, maximum=None, strict=False) -> float
     return float(value)
 
 
-def _read_slices(folder: Path, grid: SliceGrid) -> np.ndarray:
+def _read_slices(folder: Path, grid: SliceGrid, on_slice=None) -> np.ndarray:
     if not folder.is_dir():
         raise InputFileError(folder, "flake slice folder does not exist")
     expected = [f"{index:04d}.exr" for index in range(grid.num_slices)]
@@ -217,6 +227,8 @@ def _read_slices(folder: Path, grid: SliceGrid) -> np.ndarray:
             )
         _check_values(slice_path, pixels)
         slices[index] = pixels
+        if on_slice is not None:
+            on_slice(index + 1, grid.num_slices)
     return slices
 
 

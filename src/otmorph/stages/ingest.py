@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path, PurePath
 
 import numpy as np
@@ -10,7 +11,7 @@ from otmorph.errors import InputFileError
 from otmorph.io.artifacts import read_json, write_json, write_npz
 from otmorph.io.paints import read_paint_directory
 from otmorph.io.scans import load_scan
-from otmorph.stages.logs import stage_logger
+from otmorph.stages.logs import Progress, stage_logger
 
 UP_AXES = ("x", "y", "z")
 
@@ -115,7 +116,14 @@ def ingest_paint(path: str | Path, output_arrays: str | Path, output_summary: st
     output_summary : ``.json``
         The ``paint.yaml`` parameters, slice size and count, raw flake BTF bytes.
     """
-    paint = read_paint_directory(path)
+    progress: dict[str, Callable[[int], None]] = {}
+
+    def report(done: int, total: int) -> None:
+        if "step" not in progress:
+            progress["step"] = Progress(f"reading slices of {_portable(path)}", total).every(10)
+        progress["step"](done)
+
+    paint = read_paint_directory(path, on_slice=report)
     write_npz(
         output_arrays,
         {"flakes": paint.flakes, "color_table": paint.color_table, "lobes": paint.lobes},

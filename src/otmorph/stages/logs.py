@@ -32,6 +32,15 @@ class Progress:
             "%s: %d/%d done after %.2f s%s", self.what, done, self.total, elapsed, suffix
         )
 
+    def every(self, interval: int) -> Callable[[int], None]:
+        """A callback ``step(done)`` that logs every ``interval`` items and at the end."""
+
+        def step(done: int) -> None:
+            if done % interval == 0 or done == self.total:
+                self.step(done)
+
+        return step
+
 
 def run_logged(log_path: str | Path | None, function: Callable[..., Any], **arguments) -> Any:
     """Run a stage function with the ``otmorph`` logger writing to ``log_path`` (and stderr).

@@ -12,8 +12,8 @@ import numpy as np
 from otmorph.io.artifacts import write_npz
 from otmorph.io.paints import write_paint_directory
 from otmorph.io.ply import write_ply
-from otmorph.stages.logs import stage_logger
-from otmorph.synthetic.paints import synthetic_paint
+from otmorph.stages.logs import Progress, stage_logger
+from otmorph.synthetic.paints import PAINT_PRESETS, synthetic_paint
 from otmorph.synthetic.plants import PlantModel, synthetic_scan
 
 
@@ -75,7 +75,9 @@ def generate_plant_scan(
 def generate_paint(model: str, preset: str, seed: int, output: str | Path) -> None:
     """Write a synthetic paint directory (built beside ``output``, then renamed onto it)."""
     output = Path(output)
-    paint = synthetic_paint(model, preset=preset, seed=seed)
+    slices = PAINT_PRESETS[preset].grid.num_slices if preset in PAINT_PRESETS else 0
+    progress = Progress(f"synthetic paint {model} ({preset}) slices", slices)
+    paint = synthetic_paint(model, preset=preset, seed=seed, on_slice=progress.every(10))
     output.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{output.name}.", dir=output.parent))
     try:

@@ -16,6 +16,7 @@ Values are linear Rec.709 RGB (D65), non-negative.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -132,7 +133,9 @@ PAINT_PRESETS: dict[str, PaintPreset] = {
 }
 
 
-def synthetic_paint(model: str, preset: str = "ci", seed: int = 0) -> PaintMeasurement:
+def synthetic_paint(
+    model: str, preset: str = "ci", seed: int = 0, on_slice: Callable[[int], None] | None = None
+) -> PaintMeasurement:
     """Generate a measured-looking paint, deterministic by seed.
 
     Parameters
@@ -142,6 +145,8 @@ def synthetic_paint(model: str, preset: str = "ci", seed: int = 0) -> PaintMeasu
     preset : str
         A key of :data:`PAINT_PRESETS`.
     seed : int
+    on_slice : callable, optional
+        Called with the number of slices done after each slice (progress).
 
     Returns
     -------
@@ -177,6 +182,8 @@ def synthetic_paint(model: str, preset: str = "ci", seed: int = 0) -> PaintMeasu
         image = background
         image[positions] += (brightness * response)[:, None] * colors
         flakes[index] = image.reshape(resolution.size, resolution.size, 3)
+        if on_slice is not None:
+            on_slice(index + 1)
 
     theta_h = np.linspace(0.0, 1.0, resolution.table_size)[None, :, None]
     theta_i = np.linspace(0.0, 1.0, resolution.table_size)[:, None, None]
