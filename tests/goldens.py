@@ -23,24 +23,28 @@ EXCLUDED_TOP_FOLDERS = ("results/logs",)
 SNAKEMAKE_MARKERS = (".snakemake_timestamp",)
 
 
-def run_default_workflow(directory: Path, cores: int = 2, extra: tuple[str, ...] = ()) -> None:
-    """Run the default config's workflow with ``directory`` as working directory."""
+def run_snakemake(directory: Path, *arguments: str, cores: int = 2, timeout: int = 600):
+    """Run our Snakefile with ``directory`` as working directory; returns the CompletedProcess."""
     command = [
         sys.executable,
         "-m",
         "snakemake",
         "--snakefile",
         str(ROOT / "Snakefile"),
-        "--configfile",
-        str(ROOT / "config.yaml"),
-        "--directory",
-        str(directory),
         "--cores",
         str(cores),
-        "--quiet",
-        *extra,
+        *arguments,
     ]
-    result = subprocess.run(command, capture_output=True, text=True, check=False)
+    return subprocess.run(
+        command, cwd=directory, capture_output=True, text=True, timeout=timeout, check=False
+    )
+
+
+def run_default_workflow(directory: Path, cores: int = 2) -> None:
+    """Run the default config's workflow with ``directory`` as working directory."""
+    result = run_snakemake(
+        directory, "--configfile", str(ROOT / "config.yaml"), "--quiet", cores=cores
+    )
     if result.returncode != 0:
         raise RuntimeError(f"workflow failed ({result.returncode}):\n{result.stderr[-4000:]}")
 

@@ -1,15 +1,13 @@
 """The default workflow run on the embedded synthetic dataset: goldens, outputs, reruns."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from otmorph.io.artifacts import read_npz
 from otmorph.io.ply import read_ply_vertices
-from tests.conftest import ROOT
+from tests.conftest import ROOT, run_snakemake
 from tests.goldens import artifact_checksums, read_goldens, run_default_workflow
 
 pytestmark = pytest.mark.workflow
@@ -74,23 +72,8 @@ def test_paints_are_ingested(default_run):
 
 
 def test_a_second_run_has_nothing_to_do(default_run):
-    result = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "snakemake",
-            "-s",
-            str(ROOT / "Snakefile"),
-            "--configfile",
-            str(ROOT / "config.yaml"),
-            "--cores",
-            "1",
-            "--dry-run",
-        ],
-        cwd=default_run,
-        capture_output=True,
-        text=True,
-        check=False,
+    result = run_snakemake(
+        default_run, "--configfile", str(ROOT / "config.yaml"), "--dry-run", cores=1
     )
     assert result.returncode == 0, result.stderr
     assert "Nothing to be done" in result.stdout + result.stderr
