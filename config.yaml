@@ -4,7 +4,7 @@
 synthetic:
   directory: resources/synthetic
   plants:
-    sapling: {preset: ci, seed: 1, labels: consistent}
+    sapling: {preset: ci, seed: 1, labels: consistent, displace: true}
     shedding: {preset: ci, seed: 2, labels: inconsistent, decay: true}
     seedling: {preset: ci, seed: 3, labels: none}
   paints:
@@ -13,9 +13,11 @@ synthetic:
     flipflop: {model: flip_flop, preset: ci, seed: 3}
 
 plants:
-  sapling:   # consistent labels, new branches budding between scans
+  sapling:   # consistent labels, new branches budding, scans metres apart (aligned by ICP)
     labels: column
     up_axis: z
+    align: icp
+    match: {consistent_labels: true}
     scans:
       - {path: resources/synthetic/plants/sapling/scan_000.ply, time: 0.0}
       - {path: resources/synthetic/plants/sapling/scan_001.ply, time: 2.0}
@@ -24,6 +26,7 @@ plants:
   shedding:  # labels differ from scan to scan; a leaf is lost before the last scan
     labels: column
     up_axis: z
+    align: none
     scans:
       - {path: resources/synthetic/plants/shedding/scan_000.ply, time: 0.0}
       - {path: resources/synthetic/plants/shedding/scan_001.ply, time: 1.0}
@@ -32,6 +35,7 @@ plants:
   seedling:  # no labels: segmentation from geometry alone
     labels: none
     up_axis: z
+    align: none
     scans:
       - {path: resources/synthetic/plants/seedling/scan_000.ply, time: 0.0}
       - {path: resources/synthetic/plants/seedling/scan_001.ply, time: 1.5}

@@ -13,6 +13,7 @@ run_logged(
     seed=snakemake.params.seed,
     labels=snakemake.params.labels,
     decay=snakemake.params.decay,
+    displace=snakemake.params.displace,
     output=snakemake.output.scan,
     truth=snakemake.output.truth,
 )

@@ -17,6 +17,9 @@ STAGES = (
     "ingest-scan",
     "ingest-sequence",
     "paint-ingest",
+    "align",
+    "segment",
+    "hierarchy-match",
     "check-config",
 )
 
@@ -30,89 +33,109 @@ def test_help_lists_every_stage():
     assert set(build_parser()._subparsers._group_actions[0].choices) == set(STAGES)
 
 
+def _run(*arguments):
+    assert main([str(argument) for argument in arguments]) == 0, arguments
+
+
 def test_stages_chain_and_match_the_workflow_bytes(tmp_path):
-    scan = tmp_path / "scan_001.ply"
-    assert (
-        main(
-            [
-                "synthetic-scan",
-                "--times",
-                "0",
-                "2",
-                "3",
-                "5",
-                "--index",
-                "1",
-                "--seed",
-                "1",
-                "--output",
-                str(scan),
-                "--truth",
-                str(tmp_path / "t.npz"),
-            ]
-        )
-        == 0
-    )
     goldens = dict(
         reversed(line.split())
         for line in (ROOT / "tests/goldens/ci.sha256").read_text().splitlines()
     )
-    assert sha256_file(scan) == goldens["resources/synthetic/plants/sapling/scan_001.ply"]
-    assert (
-        main(
-            [
-                "ingest-scan",
-                str(scan),
-                "--labels",
-                "column",
-                "--output-arrays",
-                str(tmp_path / "a.npz"),
-                "--output-summary",
-                str(tmp_path / "a.json"),
-            ]
+    times = ("--times", "0", "2", "3", "5")
+    for index in (0, 1):
+        _run(
+            "synthetic-scan",
+            *times,
+            "--index",
+            index,
+            "--seed",
+            1,
+            "--displace",
+            "--output",
+            tmp_path / f"scan_{index}.ply",
+            "--truth",
+            tmp_path / f"t{index}.npz",
         )
-        == 0
+        _run(
+            "ingest-scan",
+            tmp_path / f"scan_{index}.ply",
+            "--labels",
+            "column",
+            "--output-arrays",
+            tmp_path / f"i{index}.npz",
+            "--output-summary",
+            tmp_path / f"i{index}.json",
+        )
+    name = "resources/synthetic/plants/sapling/scan_001.ply"
+    assert sha256_file(tmp_path / "scan_1.ply") == goldens[name]
+    assert read_json(tmp_path / "i1.json")["points"] == len(
+        read_ply_vertices(tmp_path / "scan_1.ply")["x"]
     )
-    assert read_json(tmp_path / "a.json")["points"] == len(read_ply_vertices(scan)["x"])
-    assert (
-        main(
-            [
-                "ingest-sequence",
-                str(tmp_path / "a.json"),
-                str(tmp_path / "a.json"),
-                "--times",
-                "0",
-                "1",
-                "--output",
-                str(tmp_path / "s.json"),
-            ]
-        )
-        == 0
+    _run(
+        "ingest-sequence",
+        tmp_path / "i0.json",
+        tmp_path / "i1.json",
+        "--times",
+        0,
+        2,
+        "--output",
+        tmp_path / "s.json",
     )
     assert len(read_json(tmp_path / "s.json")["scans"]) == 2
-    paint = tmp_path / "brown"
-    assert (
-        main(
-            ["synthetic-paint", "--model", "sparkling_brown", "--seed", "1", "--output", str(paint)]
-        )
-        == 0
+    _run(
+        "align",
+        tmp_path / "i0.npz",
+        tmp_path / "i1.npz",
+        "--output-arrays",
+        tmp_path / "a.npz",
+        "--output-summary",
+        tmp_path / "a.json",
     )
+    assert read_json(tmp_path / "a.json")["scans"][1]["accepted"]
+    for index in (0, 1):
+        _run(
+            "segment",
+            tmp_path / "a.npz",
+            "--index",
+            index,
+            "--labels",
+            "column",
+            "--output-arrays",
+            tmp_path / f"g{index}.npz",
+            "--output-summary",
+            tmp_path / f"g{index}.json",
+            "--output-picture",
+            tmp_path / f"g{index}.png",
+        )
+    _run(
+        "hierarchy-match",
+        tmp_path / "g0.npz",
+        tmp_path / "g1.npz",
+        "--index",
+        0,
+        "--labels",
+        "column",
+        "--consistent-labels",
+        "--output-arrays",
+        tmp_path / "m.npz",
+        "--output-summary",
+        tmp_path / "m.json",
+    )
+    assert read_json(tmp_path / "m.json")["counts"]["growth"] == 2
+    paint = tmp_path / "brown"
+    _run("synthetic-paint", "--model", "sparkling_brown", "--seed", 1, "--output", paint)
     assert (
         sha256_file(paint / "flakes/0000.exr")
         == goldens["resources/synthetic/paints/brown/flakes/0000.exr"]
     )
-    assert (
-        main(
-            [
-                "paint-ingest",
-                str(paint),
-                "--output-arrays",
-                str(tmp_path / "p.npz"),
-                "--output-summary",
-                str(tmp_path / "p.json"),
-            ]
-        )
-        == 0
+    _run(
+        "paint-ingest",
+        paint,
+        "--output-arrays",
+        tmp_path / "p.npz",
+        "--output-summary",
+        tmp_path / "p.json",
     )
     assert read_json(tmp_path / "p.json")["slices"] == 6
 

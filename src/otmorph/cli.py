@@ -32,6 +32,7 @@ def _synthetic_scan(arguments):
         "decay": arguments.decay,
         "output": arguments.output,
         "truth": arguments.truth,
+        "displace": arguments.displace,
     }
 
 
@@ -81,6 +82,61 @@ def _paint_ingest(arguments):
     }
 
 
+def _align(arguments):
+    from otmorph.stages.plants import align_sequence
+
+    return align_sequence, {
+        "scan_arrays": arguments.scans,
+        "up_axis": arguments.up_axis,
+        "method": arguments.method,
+        "seed": arguments.seed,
+        "output_arrays": arguments.output_arrays,
+        "output_summary": arguments.output_summary,
+    }
+
+
+def _segment(arguments):
+    from otmorph.stages.plants import segment_scan
+
+    root = arguments.root if arguments.root in ("lowest", "virtual") else int(arguments.root)
+    return segment_scan, {
+        "aligned": arguments.aligned,
+        "index": arguments.index,
+        "labels": arguments.labels,
+        "up_axis": arguments.up_axis,
+        "settings": {
+            "k": arguments.k,
+            "bifurcation_length": arguments.bifurcation_length,
+            "bifurcation_unit": arguments.bifurcation_unit,
+            "contact_distance": arguments.contact_distance,
+            "root": root,
+        },
+        "output_arrays": arguments.output_arrays,
+        "output_summary": arguments.output_summary,
+        "output_picture": arguments.output_picture,
+    }
+
+
+def _hierarchy_match(arguments):
+    from otmorph.stages.plants import match_pair
+
+    return match_pair, {
+        "segment_p": arguments.source,
+        "segment_q": arguments.target,
+        "index": arguments.index,
+        "labels": arguments.labels,
+        "up_axis": arguments.up_axis,
+        "settings": {
+            "consistent_labels": arguments.consistent_labels,
+            "growth_points": arguments.growth_points,
+            "decay": arguments.decay,
+            "wasserstein_points": arguments.wasserstein_points,
+        },
+        "output_arrays": arguments.output_arrays,
+        "output_summary": arguments.output_summary,
+    }
+
+
 def _check_config(arguments):
     from otmorph.config import load_config, missing_inputs
 
@@ -123,6 +179,9 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--seed", type=int, default=0)
     command.add_argument("--labels", choices=SYNTHETIC_LABEL_MODES, default="consistent")
     command.add_argument("--decay", action="store_true", help="lose a leaf before the last scan")
+    command.add_argument(
+        "--displace", action="store_true", help="move the scan by a random turn and 0.5–2 m"
+    )
     command.add_argument("--output", required=True, help="PLY file to write")
     command.add_argument("--truth", required=True, help=".npz of noise-free points and labels")
     command.set_defaults(stage=_synthetic_scan)
@@ -160,6 +219,48 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--output-arrays", required=True, help=".npz to write")
     command.add_argument("--output-summary", required=True, help=".json to write")
     command.set_defaults(stage=_paint_ingest)
+
+    command = commands.add_parser(
+        "align", help="align ingested scans of a sequence into the first one's frame (ICP)"
+    )
+    command.add_argument("scans", nargs="+", help="ingested scan .npz files in time order")
+    command.add_argument("--up-axis", choices=("x", "y", "z"), default="z")
+    command.add_argument("--method", choices=("icp", "none"), default="icp")
+    command.add_argument("--seed", type=int, default=0)
+    command.add_argument("--output-arrays", required=True, help="aligned .npz to write")
+    command.add_argument("--output-summary", required=True, help=".json to write")
+    command.set_defaults(stage=_align)
+
+    command = commands.add_parser("segment", help="segment one aligned scan, with hierarchy")
+    command.add_argument("aligned", help="aligned.npz of the sequence")
+    command.add_argument("--index", type=int, required=True)
+    command.add_argument("--labels", choices=LABEL_MODES, default="none")
+    command.add_argument("--up-axis", choices=("x", "y", "z"), default="z")
+    command.add_argument("--k", type=int, default=15)
+    command.add_argument("--bifurcation-length", type=float, default=0.15)
+    command.add_argument("--bifurcation-unit", choices=("height", "units"), default="height")
+    command.add_argument("--contact-distance", type=float, default=None)
+    command.add_argument("--root", default="lowest", help="lowest, virtual or a label")
+    command.add_argument("--output-arrays", required=True)
+    command.add_argument("--output-summary", required=True)
+    command.add_argument("--output-picture", required=True, help="PNG to write")
+    command.set_defaults(stage=_segment)
+
+    command = commands.add_parser(
+        "hierarchy-match", help="match the segments of two successive scans"
+    )
+    command.add_argument("source", help="segment .npz of scan i")
+    command.add_argument("target", help="segment .npz of scan i + 1")
+    command.add_argument("--index", type=int, required=True, help="i")
+    command.add_argument("--labels", choices=LABEL_MODES, default="none")
+    command.add_argument("--up-axis", choices=("x", "y", "z"), default="z")
+    command.add_argument("--consistent-labels", action="store_true")
+    command.add_argument("--growth-points", type=int, default=30)
+    command.add_argument("--decay", choices=("fall", "fade"), default="fall")
+    command.add_argument("--wasserstein-points", type=int, default=400)
+    command.add_argument("--output-arrays", required=True)
+    command.add_argument("--output-summary", required=True)
+    command.set_defaults(stage=_hierarchy_match)
 
     command = commands.add_parser(
         "check-config", help="validate a workflow config against the schema, and its paths"

@@ -53,3 +53,11 @@ def test_read_errors_name_the_file(tmp_path):
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(InputFileError, match=r"bad\.npz"):
         read_npz(tmp_path / "bad.npz")
+
+
+def test_npz_keeps_zero_dimensional_and_non_contiguous_arrays(tmp_path):
+    matrix = np.arange(12.0).reshape(3, 4)
+    write_npz(tmp_path / "s.npz", {"scalar": np.array(7), "view": matrix[:, ::2]})
+    loaded = read_npz(tmp_path / "s.npz")
+    assert loaded["scalar"].shape == () and int(loaded["scalar"]) == 7
+    np.testing.assert_array_equal(loaded["view"], matrix[:, ::2])

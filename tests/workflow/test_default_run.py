@@ -35,7 +35,7 @@ def test_goldens_cover_every_stage(default_run):
         name.split("/")[3] if name.startswith("results/") else "synthetic"
         for name in read_goldens()
     }
-    assert stages == {"ingest", "synthetic"}
+    assert stages == {"ingest", "synthetic", "align", "segment", "match"}
 
 
 def test_ingested_scans_are_the_generated_ones(default_run):
@@ -83,3 +83,46 @@ def test_logs_record_progress(default_run):
     log = (default_run / "results/logs/plants/sapling/ingest/scan_000.log").read_text()
     assert "ingested resources/synthetic/plants/sapling/scan_000.ply: 1800 points" in log
     assert "finished in" in log
+
+
+def _pairs(default_run, sequence):
+    return [
+        json.loads((default_run / f"results/plants/{sequence}/match/pair_{i:03d}.json").read_text())
+        for i in range(3)
+    ]
+
+
+def test_budding_gives_growth_and_the_lost_leaf_a_decay_segment(default_run):
+    for sequence in ("sapling", "shedding"):
+        for pair in _pairs(default_run, sequence):
+            assert pair["counts"]["growth"] == 2  # a branch and its leaf per interval
+    assert [pair["counts"]["decay"] for pair in _pairs(default_run, "shedding")] == [0, 0, 1]
+    assert [pair["by"] for pair in _pairs(default_run, "sapling")] == ["labels"] * 3
+    assert [pair["by"] for pair in _pairs(default_run, "shedding")] == ["shape"] * 3
+    virtual = read_npz(default_run / "results/plants/shedding/match/pair_002.npz")
+    (target,) = [name for name in virtual if name.startswith("decay_") and name.endswith("_target")]
+    floor = read_npz(default_run / "results/plants/shedding/segment/scan_003.npz")["points"][
+        :, 2
+    ].min()
+    assert (virtual[target][:, 2] == floor).all()
+
+
+def test_displaced_scans_are_aligned_back(default_run):
+    align = json.loads((default_run / "results/plants/sapling/align/align.json").read_text())
+    assert all(scan["accepted"] for scan in align["scans"])
+    aligned = read_npz(default_run / "results/plants/sapling/align/aligned.npz")
+    for index in range(1, 4):
+        truth = read_npz(
+            default_run / f"resources/synthetic/plants/sapling/scan_{index:03d}.truth.npz"
+        )
+        assert np.linalg.norm(truth["displacement"][:3, 3]) > 500  # scans sat metres apart
+        offset = aligned[f"points_{index:03d}"] - truth["true_points"]
+        assert np.linalg.norm(offset, axis=1).mean() < 5.0  # mm; measured 1.5–2.3
+
+
+def test_segmentation_pictures_exist(default_run):
+    from otmorph.io.images import read_image
+
+    for sequence in ("sapling", "shedding", "seedling"):
+        picture = read_image(default_run / f"results/plants/{sequence}/segment/scan_003.png")
+        assert picture.shape == (400, 800, 3) and picture.std() > 0.02

@@ -53,6 +53,20 @@ def scan_summaries(wildcards):
     )
 
 
+def scan_arrays(wildcards):
+    return expand(
+        "results/plants/{sequence}/ingest/scan_{index}.npz",
+        sequence=wildcards.sequence,
+        index=scan_indices(wildcards.sequence),
+    )
+
+
+def next_scan_segmentation(wildcards):
+    return "results/plants/{sequence}/segment/scan_{index:03d}.npz".format(
+        sequence=wildcards.sequence, index=int(wildcards.index) + 1
+    )
+
+
 def scan_times(wildcards):
     return [scan["time"] for scan in config["plants"][wildcards.sequence]["scans"]]
 
@@ -91,9 +105,19 @@ def paint_input(wildcards):
 
 
 def final_outputs():
-    outputs = expand(
-        "results/plants/{sequence}/ingest/sequence.json", sequence=config["plants"]
-    )
+    outputs = []
+    for sequence in config["plants"]:
+        indices = scan_indices(sequence)
+        outputs += expand(
+            "results/plants/{sequence}/segment/scan_{index}.png",
+            sequence=sequence,
+            index=indices,
+        )
+        outputs += expand(
+            "results/plants/{sequence}/match/pair_{index}.json",
+            sequence=sequence,
+            index=indices[:-1],
+        )
     outputs += expand(
         "results/paints/{paint}/ingest/paint.json", paint=config["paints"]
     )

@@ -42,3 +42,72 @@ rule ingest_sequence:
         labels=sequence_setting("labels"),
     script:
         "../../scripts/ingest_sequence.py"
+
+
+rule align:
+    input:
+        arrays=scan_arrays,
+        sequence="results/plants/{sequence}/ingest/sequence.json",
+    output:
+        arrays="results/plants/{sequence}/align/aligned.npz",
+        summary="results/plants/{sequence}/align/align.json",
+    log:
+        "results/logs/plants/{sequence}/align.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    params:
+        up_axis=sequence_setting("up_axis"),
+        method=sequence_setting("align"),
+        seed=config["seed"],
+    script:
+        "../../scripts/align.py"
+
+
+rule segment:
+    input:
+        aligned="results/plants/{sequence}/align/aligned.npz",
+    output:
+        arrays="results/plants/{sequence}/segment/scan_{index}.npz",
+        summary="results/plants/{sequence}/segment/scan_{index}.json",
+        picture="results/plants/{sequence}/segment/scan_{index}.png",
+    log:
+        "results/logs/plants/{sequence}/segment/scan_{index}.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=8000,
+        runtime=30,
+    params:
+        labels=sequence_setting("labels"),
+        up_axis=sequence_setting("up_axis"),
+        settings=sequence_setting("segment"),
+    script:
+        "../../scripts/segment.py"
+
+
+rule hierarchy_match:
+    input:
+        source="results/plants/{sequence}/segment/scan_{index}.npz",
+        target=next_scan_segmentation,
+    output:
+        arrays="results/plants/{sequence}/match/pair_{index}.npz",
+        summary="results/plants/{sequence}/match/pair_{index}.json",
+    log:
+        "results/logs/plants/{sequence}/match/pair_{index}.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    params:
+        labels=sequence_setting("labels"),
+        up_axis=sequence_setting("up_axis"),
+        settings=sequence_setting("match"),
+    script:
+        "../../scripts/hierarchy_match.py"

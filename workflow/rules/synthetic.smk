@@ -20,6 +20,7 @@ rule synthetic_plant_scan:
         seed=synthetic_plant_setting("seed"),
         labels=synthetic_plant_setting("labels"),
         decay=synthetic_plant_setting("decay"),
+        displace=synthetic_plant_setting("displace"),
     script:
         "../../scripts/synthetic_plant_scan.py"
 

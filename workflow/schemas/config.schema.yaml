@@ -42,6 +42,10 @@ properties:
               enum: [consistent, inconsistent, none]
               default: consistent
             decay: {type: boolean, default: false, description: Lose one leaf between the last two scans.}
+            displace:
+              description: Move every scan but the first by a random turn and a 0.5–2 m shift (to exercise alignment).
+              type: boolean
+              default: false
       paints:
         type: object
         default: {}
@@ -86,6 +90,67 @@ properties:
           type: integer
           minimum: 1
           default: 20000
+        align:
+          description: icp (coarse ICP of each scan to its predecessor, thesis 4.3.1) or none (already registered).
+          type: string
+          enum: [icp, none]
+          default: icp
+        segment:
+          description: Hierarchical segmentation (thesis 4.3.2).
+          type: object
+          additionalProperties: false
+          default: {}
+          properties:
+            k:
+              description: Neighbours per point of the kNN graph (unlabelled scans).
+              type: integer
+              minimum: 1
+              default: 15
+            bifurcation_length:
+              description: The threshold c; a child subtree longer than c starts a branch.
+              type: number
+              exclusiveMinimum: 0
+              default: 0.15
+            bifurcation_unit:
+              description: c as a fraction of the plant's height, or in scan units.
+              type: string
+              enum: [height, units]
+              default: height
+            contact_distance:
+              description: Labelled scans; segments closer than this are parent and child (scan units; null = 3 × median point spacing).
+              type: [number, "null"]
+              minimum: 0
+              default: null
+            root:
+              description: Labelled scans; lowest (segment with the lowest point), virtual (an empty root), or an input label.
+              type: [string, integer]
+              pattern: "^(lowest|virtual)$"
+              default: lowest
+        match:
+          description: Segment matching between successive scans (thesis 4.3.3).
+          type: object
+          additionalProperties: false
+          default: {}
+          properties:
+            consistent_labels:
+              description: Labels mean the same part in every scan (match by label value); otherwise match by shape.
+              type: boolean
+              default: false
+            growth_points:
+              description: l, the points of P duplicated as the source of a grown segment (thesis 10–100).
+              type: integer
+              minimum: 1
+              default: 30
+            decay:
+              description: A lost segment falls to the floor, or fades in place.
+              type: string
+              enum: [fall, fade]
+              default: fall
+            wasserstein_points:
+              description: Largest segment solved exactly for Wasserstein distances; larger ones are quantised (error bound reported).
+              type: integer
+              minimum: 10
+              default: 400
   paints:
     description: Measured paints, each a paint directory.
     type: object

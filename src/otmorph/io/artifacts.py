@@ -127,7 +127,9 @@ def _write_npz_stream(stream, arrays: Mapping[str, np.ndarray]) -> None:
             info = zipfile.ZipInfo(f"{name}.npy", date_time=_FIXED_ZIP_TIME)
             info.external_attr = 0o644 << 16
             with archive.open(info, "w", force_zip64=True) as member:
-                np.lib.format.write_array(member, np.ascontiguousarray(array), allow_pickle=False)
+                # np.ascontiguousarray would turn 0-d arrays into 1-d ones
+                contiguous = np.require(array, requirements="C")
+                np.lib.format.write_array(member, contiguous, allow_pickle=False)
 
 
 def read_npz(path: str | Path) -> dict[str, np.ndarray]:

@@ -26,6 +26,7 @@ def generate_plant_scan(
     decay: bool,
     output: str | Path,
     truth: str | Path,
+    displace: bool = False,
 ) -> None:
     """Write scan ``index`` of a synthetic sequence as PLY, and its truth as ``.npz``.
 
@@ -41,14 +42,29 @@ def generate_plant_scan(
     output : path
         Binary PLY with float ``x y z`` and, unless ``labels == "none"``, int ``label``.
     truth : path
-        ``.npz`` with ``true_points`` (n, 3) float64 and ``true_labels`` (n,) int64.
+        ``.npz`` with ``true_points`` (n, 3) float64 and ``true_labels`` (n,) int64 in the
+        plant's frame, and ``displacement`` (4, 4), the rigid motion applied to the scan.
+    displace : bool
+        Move every scan but the first by a seeded random turn about the up axis and a
+        shift of 0.5–2 m, as scans of a plant moved between scanning days.
     """
     model = PlantModel(times, preset=preset, seed=seed, decay=decay)
     scan = synthetic_scan(model, index, labels=labels)
+    displacement = np.eye(4)
+    if displace and index > 0:
+        rng = np.random.default_rng([seed, index, 31])
+        angle, distance, heading = (
+            rng.uniform(-np.pi, np.pi),
+            rng.uniform(500, 2000),
+            rng.uniform(0, 2 * np.pi),
+        )
+        displacement[:2, :2] = [[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]]
+        displacement[:3, 3] = [distance * np.cos(heading), distance * np.sin(heading), 0.0]
+    observed = scan.points @ displacement[:3, :3].T + displacement[:3, 3]
     properties = {
-        "x": scan.points[:, 0].astype(np.float32),
-        "y": scan.points[:, 1].astype(np.float32),
-        "z": scan.points[:, 2].astype(np.float32),
+        "x": observed[:, 0].astype(np.float32),
+        "y": observed[:, 1].astype(np.float32),
+        "z": observed[:, 2].astype(np.float32),
     }
     if scan.labels is not None:
         properties["label"] = scan.labels.astype(np.int32)
@@ -61,6 +77,7 @@ def generate_plant_scan(
             "true_points": scan.true_points,
             "true_labels": scan.true_labels,
             "time": np.array(scan.time),
+            "displacement": displacement,
         },
     )
     stage_logger().info(

@@ -1,0 +1,230 @@
+"""Coarse alignment of successive scans (thesis §4.3.1).
+
+Each scan is registered to its (already aligned) predecessor, so every
+transform maps into the first scan's frame. Scans of a plant taken on
+different days may sit metres apart and turned about the vertical, so ICP
+gets a robust start: the *base anchor* (the centroid of the lowest points
+along the up axis, where the stem leaves the pot) is moved onto the
+predecessor's, and ICP (open3d, point to point) is started from several
+turns about the up axis through that anchor; the best result wins.
+
+The winner is then *polished* by one closed-form rigid fit (Kabsch) on its
+final nearest-neighbour correspondences. That fit depends only on which
+pairs correspond, not on the last bits of open3d's multi-threaded result, so
+the transform is byte-reproducible across machines and thread counts.
+Finally the height is re-anchored: growth biases ICP's vertical shift (a
+taller plant slides down into its shorter predecessor), while the base
+barely moves, so the shift along the up axis puts the aligned base anchor at
+the predecessor's height.
+
+A result whose fitness (share of points with a correspondence) or RMSE
+misses the thresholds is rejected with a :class:`~otmorph.errors.NumericalWarning`
+and the anchor-only transform is used instead; both figures are kept.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from otmorph.errors import NumericalWarning
+from otmorph.plants.axes import up_index
+
+
+@dataclass(frozen=True)
+class AlignmentResult:
+    """Rigid transform of one scan onto its predecessor's (aligned) points.
+
+    Attributes
+    ----------
+    transform : (4, 4) float64
+        Homogeneous matrix; aligned = points @ R.T + t.
+    fitness : float
+        Share of the scan's points with a correspondence within ``max_distance``.
+    rmse : float
+        Root mean square distance of those correspondences, scan units.
+    accepted : bool
+        False when ICP was rejected and the anchor-only transform is used.
+    start_angle_deg : float
+        The start turn about the up axis that won.
+    """
+
+    transform: np.ndarray
+    fitness: float
+    rmse: float
+    accepted: bool
+    start_angle_deg: float
+
+
+def apply_transform(points: np.ndarray, transform: np.ndarray) -> np.ndarray:
+    """(n, 3) points mapped by a (4, 4) rigid transform."""
+    return points @ transform[:3, :3].T + transform[:3, 3]
+
+
+def base_anchor(points: np.ndarray, up_axis: str, band: float | None = None) -> np.ndarray:
+    """Where the plant leaves the ground, (3,).
+
+    Along the up axis: the 1st percentile of the heights (the lowest points,
+    robust to noise). Across it: the centroid of the points in the band of
+    height ``band`` above that (default 5 % of the cloud's height). Give two
+    clouds the same ``band`` so that growth does not shift their anchors.
+    """
+    up = up_index(up_axis)
+    heights = points[:, up]
+    bottom = float(np.percentile(heights, 1.0))
+    if band is None:
+        band = 0.05 * float(np.ptp(heights))
+    in_band = heights <= bottom + max(band, 0.0)
+    if not in_band.any():
+        in_band = heights <= bottom
+    anchor = points[in_band].mean(axis=0)
+    anchor[up] = bottom
+    return anchor
+
+
+def align_pair(
+    source: np.ndarray,
+    target: np.ndarray,
+    up_axis: str = "z",
+    start_angles: int = 8,
+    max_distance_fraction: float = 0.05,
+    min_fitness: float = 0.5,
+    max_rmse_fraction: float = 0.02,
+    icp_points: int = 20000,
+    seed: int = 0,
+) -> AlignmentResult:
+    """Register ``source`` onto ``target`` by ICP with a robust start.
+
+    Parameters
+    ----------
+    source : (n, 3) float64
+        The later scan.
+    target : (m, 3) float64
+        Its predecessor, already in the first scan's frame.
+    up_axis : {"x", "y", "z"}
+    start_angles : int
+        Number of equally spaced start turns about the up axis.
+    max_distance_fraction : float
+        ICP correspondence distance as a fraction of the target's bounding-box diagonal.
+    min_fitness, max_rmse_fraction : float
+        Acceptance thresholds (RMSE as a fraction of the diagonal).
+    icp_points : int
+        ICP runs on at most this many points of each cloud (seeded subsample);
+        the polish uses all points.
+    seed : int
+        Seed of the subsample.
+    """
+    import open3d as o3d
+
+    source, target = _checked(source, "source"), _checked(target, "target")
+    if start_angles < 1:
+        raise ValueError(f"start_angles: expected ≥ 1, received {start_angles}")
+    diagonal = float(np.linalg.norm(target.max(axis=0) - target.min(axis=0)))
+    if diagonal == 0:
+        diagonal = 1.0
+    max_distance = max_distance_fraction * diagonal
+    band = 0.05 * float(np.ptp(target[:, up_index(up_axis)]))
+    anchor_source = base_anchor(source, up_axis, band)
+    anchor_target = base_anchor(target, up_axis, band)
+    rng = np.random.default_rng(seed)
+    source_cloud = o3d.geometry.PointCloud(
+        o3d.utility.Vector3dVector(_subsample(source, icp_points, rng))
+    )
+    target_cloud = o3d.geometry.PointCloud(
+        o3d.utility.Vector3dVector(_subsample(target, icp_points, rng))
+    )
+    best = None
+    for angle in np.arange(start_angles) * 360.0 / start_angles:
+        start = _turn_about(anchor_source, anchor_target, np.radians(angle), up_axis)
+        result = o3d.pipelines.registration.registration_icp(
+            source_cloud,
+            target_cloud,
+            max_distance,
+            start,
+            o3d.pipelines.registration.TransformationEstimationPointToPoint(),
+            o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=50),
+        )
+        key = (round(result.fitness, 6), -round(result.inlier_rmse / diagonal, 9))
+        if best is None or key > best[0]:
+            best = (key, np.asarray(result.transformation), float(angle))
+    _, icp_transform, angle = best
+    transform, _, _ = _polish(source, target, icp_transform, max_distance)
+    # Growth biases ICP's translation (a taller plant slides down into the shorter one); the
+    # base, where the stem leaves the pot, barely changes: trust ICP's rotation, the anchor's shift.
+    up = up_index(up_axis)
+    aligned_bottom = base_anchor(apply_transform(source, transform), up_axis, band)[up]
+    transform[up, 3] += anchor_target[up] - aligned_bottom
+    _, fitness, rmse = _polish(source, target, transform, max_distance, refit=False)
+    accepted = fitness >= min_fitness and rmse <= max_rmse_fraction * diagonal
+    if not accepted:
+        anchor_only = _turn_about(anchor_source, anchor_target, 0.0, up_axis)
+        _, anchor_fitness, _ = _polish(source, target, anchor_only, max_distance, refit=False)
+        warnings.warn(
+            f"ICP rejected: fitness {fitness:.3f} (need ≥ {min_fitness}), RMSE {rmse:.4g} "
+            f"(need ≤ {max_rmse_fraction * diagonal:.4g} = {max_rmse_fraction} × diagonal "
+            f"{diagonal:.4g}); using the base-anchor translation (fitness {anchor_fitness:.3f})",
+            NumericalWarning,
+            stacklevel=2,
+        )
+        return AlignmentResult(anchor_only, fitness, rmse, False, 0.0)
+    return AlignmentResult(transform, fitness, rmse, True, angle)
+
+
+def _checked(points, name) -> np.ndarray:
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 3:
+        raise ValueError(f"{name}: expected (n ≥ 3, 3) points, received shape {points.shape}")
+    return points
+
+
+def _subsample(points, count, rng) -> np.ndarray:
+    if len(points) <= count:
+        return points
+    return points[np.sort(rng.choice(len(points), count, replace=False))]
+
+
+def _turn_about(anchor_source, anchor_target, angle, up_axis) -> np.ndarray:
+    """Turn by ``angle`` about the up axis through the source anchor, then onto the target's."""
+    axis = up_index(up_axis)
+    first, second = [index for index in range(3) if index != axis]
+    rotation = np.eye(3)
+    rotation[first, first] = rotation[second, second] = np.cos(angle)
+    rotation[first, second], rotation[second, first] = -np.sin(angle), np.sin(angle)
+    transform = np.eye(4)
+    transform[:3, :3] = rotation
+    transform[:3, 3] = anchor_target - rotation @ anchor_source
+    return transform
+
+
+def _polish(source, target, transform, max_distance, refit=True):
+    """Correspondences under ``transform``; a Kabsch fit on them; fitness and RMSE after it."""
+    tree = cKDTree(target)
+    distances, nearest = tree.query(
+        apply_transform(source, transform), distance_upper_bound=max_distance
+    )
+    matched = np.isfinite(distances)
+    if refit and matched.sum() >= 3:
+        transform = _kabsch(source[matched], target[nearest[matched]])
+        distances, _ = tree.query(
+            apply_transform(source, transform), distance_upper_bound=max_distance
+        )
+        matched = np.isfinite(distances)
+    fitness = float(matched.mean())
+    rmse = float(np.sqrt(np.mean(distances[matched] ** 2))) if matched.any() else float("inf")
+    return transform, fitness, rmse
+
+
+def _kabsch(source, target) -> np.ndarray:
+    """Least-squares rigid transform (no scaling) taking ``source`` onto ``target``."""
+    source_mean, target_mean = source.mean(axis=0), target.mean(axis=0)
+    covariance = (source - source_mean).T @ (target - target_mean)
+    left, _, right = np.linalg.svd(covariance)
+    sign = np.sign(np.linalg.det(right.T @ left.T)) or 1.0
+    rotation = right.T @ np.diag([1.0, 1.0, sign]) @ left.T
+    transform = np.eye(4)
+    transform[:3, :3] = rotation
+    transform[:3, 3] = target_mean - rotation @ source_mean
+    return transform

@@ -1,0 +1,288 @@
+"""Segment matching between successive scans (thesis §4.3.3).
+
+:func:`match_segments` pairs the segments of scan P with those of scan Q.
+
+* ``by="labels"`` — labels are consistent across scans: segments with equal
+  input labels are matched; a label only in Q is growth, only in P decay.
+* ``by="shape"`` — labels are inconsistent or absent: the roots are matched,
+  then, for every new match, a child of Q's segment is merged into it while
+  that lowers the Wasserstein distance d_w between the matched groups by at
+  least 1 % — unless that child is closer to one of P's children than the
+  merged groups are to each other (then it is a child correspondence, not a
+  piece of a split segment; this guard is ours) — and the remaining children
+  are matched by optimal transport over their pairwise d_w. Where one side
+  has more children, the child with the largest d_w to every child of the
+  other side is set aside as growth (in Q) or decay (in P), repeatedly, until
+  the counts agree. The new matches are processed in turn.
+
+A grown segment's descendants in Q grow as well, and a lost segment's
+descendants in P are lost as well. Every growth match names its *anchor*, the
+P segments whose nearest points become the virtual source
+(:mod:`otmorph.plants.virtual`).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+import ot
+
+from otmorph.plants.segment import Segmentation
+from otmorph.plants.wasserstein import DEFAULT_MAX_POINTS, wasserstein2
+
+MATCH_KINDS = ("matched", "growth", "decay")
+# A merge must lower d_w by at least this share, so that noise does not merge.
+MERGE_GAIN = 0.01
+
+
+@dataclass(frozen=True)
+class SegmentMatch:
+    """One correspondence between segment groups of P and Q.
+
+    Attributes
+    ----------
+    kind : {"matched", "growth", "decay"}
+    source : tuple of int
+        Segments of P (empty for growth: the source is virtual).
+    target : tuple of int
+        Segments of Q (empty for decay: the target is virtual).
+    distance : float or None
+        d_w between the groups' points (matched groups with points on both sides).
+    anchor : tuple of int
+        Growth: the P segments the virtual source is taken from. Decay: the Q
+        segments matched to the lost segment's parent (empty if none).
+    """
+
+    kind: str
+    source: tuple[int, ...]
+    target: tuple[int, ...]
+    distance: float | None
+    anchor: tuple[int, ...] = ()
+
+
+def match_segments(
+    points_p: np.ndarray,
+    segmentation_p: Segmentation,
+    points_q: np.ndarray,
+    segmentation_q: Segmentation,
+    by: str = "shape",
+    wasserstein_points: int = DEFAULT_MAX_POINTS,
+    merge: bool = True,
+) -> list[SegmentMatch]:
+    """Match the segments of two successive scans.
+
+    Parameters
+    ----------
+    points_p, points_q : (n, 3), (m, 3) float64
+        The two scans in one frame (aligned).
+    segmentation_p, segmentation_q : Segmentation
+    by : {"shape", "labels"}
+    wasserstein_points : int
+        Support size solved exactly by d_w (see :func:`otmorph.plants.wasserstein.wasserstein2`).
+    merge : bool
+        Merge split segments (``by="shape"``). Meant for geometric
+        segmentations, where a new branch splits its parent segment; labelled
+        parts are not split by growth, and merging them only glues distinct
+        parts, so the stage turns it off for labelled scans.
+
+    Returns
+    -------
+    list of SegmentMatch
+        Every segment of P appears in exactly one matched or decay entry, every
+        segment of Q in exactly one matched or growth entry.
+    """
+    for name, points, segmentation in (
+        ("points_p", points_p, segmentation_p),
+        ("points_q", points_q, segmentation_q),
+    ):
+        if len(points) != len(segmentation.point_segments):
+            raise ValueError(
+                f"{name}: expected {len(segmentation.point_segments)} points like its "
+                f"segmentation, received {len(points)}"
+            )
+    if by not in ("shape", "labels"):
+        raise ValueError(f"by: expected 'shape' or 'labels', received {by!r}")
+    matcher = _Matcher(
+        points_p, segmentation_p, points_q, segmentation_q, wasserstein_points, merge
+    )
+    return matcher.by_labels() if by == "labels" else matcher.by_shape()
+
+
+class _Matcher:
+    def __init__(
+        self, points_p, segmentation_p, points_q, segmentation_q, wasserstein_points, merge
+    ):
+        self.merge = merge
+        self.points = (
+            np.asarray(points_p, dtype=np.float64),
+            np.asarray(points_q, dtype=np.float64),
+        )
+        self.segmentations = (segmentation_p, segmentation_q)
+        self.members = tuple(
+            [segmentation.members(s) for s in range(segmentation.count)]
+            for segmentation in self.segmentations
+        )
+        self.wasserstein_points = wasserstein_points
+        self.cache: dict[tuple[tuple[int, ...], tuple[int, ...]], float | None] = {}
+
+    # ---------------------------------------------------------------- distances
+    def distance(self, group_p, group_q) -> float | None:
+        key = (tuple(sorted(group_p)), tuple(sorted(group_q)))
+        if key not in self.cache:
+            indices = [
+                np.concatenate([self.members[side][s] for s in key[side]] or [[]]).astype(np.int64)
+                for side in (0, 1)
+            ]
+            if len(indices[0]) == 0 or len(indices[1]) == 0:
+                self.cache[key] = None
+            else:
+                self.cache[key] = wasserstein2(
+                    self.points[0][indices[0]], self.points[1][indices[1]], self.wasserstein_points
+                ).distance
+        return self.cache[key]
+
+    def subtree(self, side, segment) -> list[int]:
+        segmentation = self.segmentations[side]
+        order, stack = [], [segment]
+        while stack:
+            current = stack.pop()
+            order.append(current)
+            stack.extend(reversed(segmentation.children(current)))
+        return order
+
+    # ------------------------------------------------------------------- labels
+    def by_labels(self) -> list[SegmentMatch]:
+        labels = [segmentation.source_labels for segmentation in self.segmentations]
+        index_q = {int(label): s for s, label in enumerate(labels[1])}
+        index_p = {int(label): s for s, label in enumerate(labels[0])}
+        matches = []
+        for s, label in enumerate(labels[0]):
+            if int(label) in index_q:
+                t = index_q[int(label)]
+                matches.append(SegmentMatch("matched", (s,), (t,), self.distance((s,), (t,))))
+        for t, label in enumerate(labels[1]):
+            if int(label) not in index_p:
+                matches.append(SegmentMatch("growth", (), (t,), None, self._labels_anchor(t)))
+        for s, label in enumerate(labels[0]):
+            if int(label) not in index_q:
+                matches.append(SegmentMatch("decay", (s,), (), None, self._decay_anchor(s)))
+        return matches
+
+    def _labels_anchor(self, target) -> tuple[int, ...]:
+        """P segment of the nearest ancestor of ``target`` whose label P also has."""
+        segmentation_p, segmentation_q = self.segmentations
+        p_of_label = {int(label): s for s, label in enumerate(segmentation_p.source_labels)}
+        current = segmentation_q.parents[target]
+        while current >= 0:
+            label = int(segmentation_q.source_labels[current])
+            if label in p_of_label:
+                return (p_of_label[label],)
+            current = segmentation_q.parents[current]
+        return (segmentation_p.root,)
+
+    def _decay_anchor(self, source) -> tuple[int, ...]:
+        segmentation_p, segmentation_q = self.segmentations
+        q_of_label = {int(label): t for t, label in enumerate(segmentation_q.source_labels)}
+        parent = segmentation_p.parents[source]
+        while parent >= 0:
+            label = int(segmentation_p.source_labels[parent])
+            if label in q_of_label:
+                return (q_of_label[label],)
+            parent = segmentation_p.parents[parent]
+        return ()
+
+    # -------------------------------------------------------------------- shape
+    def by_shape(self) -> list[SegmentMatch]:
+        segmentation_p, segmentation_q = self.segmentations
+        assigned = (set(), set())
+        matches: list[SegmentMatch] = []
+        pending = deque([([segmentation_p.root], [segmentation_q.root])])
+        assigned[0].add(segmentation_p.root)
+        assigned[1].add(segmentation_q.root)
+        while pending:
+            group_p, group_q = pending.popleft()
+            distance = self._merge(group_p, group_q, assigned)
+            matches.append(
+                SegmentMatch("matched", tuple(sorted(group_p)), tuple(sorted(group_q)), distance)
+            )
+            children = [
+                [
+                    c
+                    for s in group
+                    for c in self.segmentations[side].children(s)
+                    if c not in assigned[side]
+                ]
+                for side, group in ((0, group_p), (1, group_q))
+            ]
+            children_p, children_q = children
+            if not children_p and not children_q:
+                continue
+            costs = np.array(
+                [[self.distance((p,), (q,)) or 0.0 for q in children_q] for p in children_p]
+            ).reshape(len(children_p), len(children_q))
+            while len(children_q) > len(children_p):
+                worst = int(np.argmax(costs.min(axis=0))) if len(children_p) else 0
+                grown = children_q.pop(worst)
+                costs = np.delete(costs, worst, axis=1)
+                for segment in self.subtree(1, grown):
+                    assigned[1].add(segment)
+                    matches.append(
+                        SegmentMatch("growth", (), (segment,), None, tuple(sorted(group_p)))
+                    )
+            while len(children_p) > len(children_q):
+                worst = int(np.argmax(costs.min(axis=1))) if len(children_q) else 0
+                lost = children_p.pop(worst)
+                costs = np.delete(costs, worst, axis=0)
+                for segment in self.subtree(0, lost):
+                    assigned[0].add(segment)
+                    matches.append(
+                        SegmentMatch("decay", (segment,), (), None, tuple(sorted(group_q)))
+                    )
+            if not children_p:
+                continue
+            uniform = np.full(len(children_p), 1.0 / len(children_p))
+            plan = ot.emd(uniform, uniform, costs)  # equal uniform masses: a permutation
+            for row, column in zip(*np.nonzero(plan > 0.5 / len(children_p)), strict=True):
+                p, q = children_p[row], children_q[column]
+                assigned[0].add(p)
+                assigned[1].add(q)
+                pending.append(([p], [q]))
+        return matches
+
+    def _merge(self, group_p, group_q, assigned) -> float | None:
+        """Merge children of Q's group into it while that lowers d_w; the final d_w.
+
+        A child of Q that is closer to some child of P's group than the merged
+        groups are to each other is a child correspondence, not a piece of a
+        split segment, and is not merged.
+        """
+        distance = self.distance(group_p, group_q)
+        if distance is None or not self.merge:
+            return distance
+        children_p = [
+            c for s in group_p for c in self.segmentations[0].children(s) if c not in assigned[0]
+        ]
+        while True:
+            best = None
+            for segment in list(group_q):
+                for child in self.segmentations[1].children(segment):
+                    if child in assigned[1]:
+                        continue
+                    candidate = self.distance(group_p, [*group_q, child])
+                    if candidate is None or candidate >= distance * (1.0 - MERGE_GAIN):
+                        continue
+                    partner = min(
+                        (self.distance((c,), (child,)) or np.inf for c in children_p),
+                        default=np.inf,
+                    )
+                    if partner < candidate:
+                        continue
+                    if best is None or candidate < best[0]:
+                        best = (candidate, child)
+            if best is None:
+                return distance
+            distance, child = best
+            group_q.append(child)
+            assigned[1].add(child)

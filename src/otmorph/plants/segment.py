@@ -1,0 +1,319 @@
+"""Hierarchical segmentation of one scan (thesis §4.3.2).
+
+Two routes give the same result type, :class:`Segmentation`:
+
+* :func:`hierarchy_from_labels` — a segmentation is given (a label per
+  point). The root is the segment holding the lowest point along the up axis
+  (or one the user names), or a *virtual*, empty root with every segment as
+  its child (the Komatsuna case). The tree grows by successive
+  nearest-neighbour searches: every unvisited segment with a point closer
+  than ``distance`` to the segment being visited becomes its child. Segments
+  that no chain of such contacts reaches are hung under the visited segment
+  nearest to them, so the result is always one tree.
+* :func:`segment_thin_structures` — no labels. k-nearest-neighbour graph →
+  minimum spanning tree rooted at the lowest point → for every node v the
+  longest path length m_v down its subtree → wherever more than one child u
+  has m_u > c the edges (v, u) to those children are cut. The connected
+  components are the segments; the cut edges give the hierarchy. A kNN graph
+  that falls apart into several components is first joined by its shortest
+  links between components (the spanning tree of the components), so one
+  tree always results; how many links were added is reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
+from scipy.spatial import cKDTree
+
+from otmorph.plants.axes import up_index
+
+VIRTUAL = -1
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """Segments of one scan and their hierarchy.
+
+    Attributes
+    ----------
+    point_segments : (n,) int64
+        Segment index of every point, in 0..S-1.
+    parents : (S,) int64
+        Parent segment of every segment; -1 for the root.
+    root : int
+        Index of the root segment.
+    virtual_root : bool
+        True when the root is an empty segment (no point belongs to it).
+    source_labels : (S,) int64
+        The input label each segment came from (-1 for geometric or virtual segments).
+    details : dict
+        Method and figures (parameters, bridged components, …) for the artifact.
+    """
+
+    point_segments: np.ndarray
+    parents: np.ndarray
+    root: int
+    virtual_root: bool
+    source_labels: np.ndarray
+    details: dict = field(default_factory=dict)
+
+    @property
+    def count(self) -> int:
+        return len(self.parents)
+
+    def children(self, segment: int) -> list[int]:
+        return [int(child) for child in np.flatnonzero(self.parents == segment)]
+
+    def members(self, segment: int) -> np.ndarray:
+        """Indices of the points of ``segment``."""
+        return np.flatnonzero(self.point_segments == segment)
+
+    def sizes(self) -> np.ndarray:
+        return np.bincount(self.point_segments, minlength=self.count)
+
+    def depth_first(self) -> list[int]:
+        """Segments in depth-first order from the root, children by index."""
+        order, stack = [], [self.root]
+        while stack:
+            segment = stack.pop()
+            order.append(segment)
+            stack.extend(reversed(self.children(segment)))
+        return order
+
+
+def median_spacing(points: np.ndarray) -> float:
+    """Median distance from a point to its nearest neighbour, scan units."""
+    if len(points) < 2:
+        return 0.0
+    distances, _ = cKDTree(points).query(points, k=2)
+    return float(np.median(distances[:, 1]))
+
+
+def hierarchy_from_labels(
+    points: np.ndarray,
+    labels: np.ndarray,
+    up_axis: str = "z",
+    distance: float | None = None,
+    root: str | int = "lowest",
+) -> Segmentation:
+    """Build the segment hierarchy of a labelled scan.
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+    labels : (n,) int
+        Input labels; each distinct value is one segment (in increasing label order).
+    up_axis : {"x", "y", "z"}
+    distance : float, optional
+        Contact distance between segments, scan units; default three times
+        the median nearest-neighbour spacing.
+    root : "lowest", "virtual" or int
+        The segment with the lowest point, an empty virtual root, or the
+        segment of the given input label.
+    """
+    points = _checked_points(points)
+    labels = np.asarray(labels)
+    if labels.shape != (len(points),):
+        raise ValueError(f"labels: expected shape ({len(points)},), received {labels.shape}")
+    values, point_segments = np.unique(labels, return_inverse=True)
+    point_segments = point_segments.astype(np.int64)
+    count = len(values)
+    if distance is None:
+        distance = 3.0 * median_spacing(points)
+    if distance < 0:
+        raise ValueError(f"distance: expected ≥ 0, received {distance}")
+    trees = [cKDTree(points[point_segments == segment]) for segment in range(count)]
+    details = {"method": "labels", "contact_distance": float(distance), "root": str(root)}
+    if root == "virtual":
+        parents = np.full(count + 1, count, dtype=np.int64)
+        parents[count] = -1
+        segments = np.concatenate([point_segments])
+        details["unreached_segments"] = 0
+        return Segmentation(
+            segments, parents, count, True, np.append(values.astype(np.int64), VIRTUAL), details
+        )
+    if root == "lowest":
+        root_segment = int(point_segments[np.argmin(points[:, up_index(up_axis)])])
+    else:
+        matches = np.flatnonzero(values == root)
+        if len(matches) == 0:
+            raise ValueError(f"root: label {root!r} does not occur; labels are {values.tolist()}")
+        root_segment = int(matches[0])
+    parents = np.full(count, -2, dtype=np.int64)
+    parents[root_segment] = -1
+    queue = [root_segment]
+    unreached = 0
+    while True:
+        while queue:
+            current = queue.pop(0)
+            for other in range(count):
+                if (
+                    parents[other] == -2
+                    and trees[current].count_neighbors(trees[other], distance, cumulative=True) > 0
+                ):
+                    parents[other] = current
+                    queue.append(other)
+        missing = np.flatnonzero(parents == -2)
+        if not len(missing):
+            break
+        # Hang the nearest unreached segment under the visited segment closest to it.
+        visited = np.flatnonzero(parents != -2)
+        best = min(
+            ((_gap(trees[m], trees[v]), int(m), int(v)) for m in missing for v in visited),
+        )
+        parents[best[1]] = best[2]
+        queue.append(best[1])
+        unreached += 1
+    details["unreached_segments"] = unreached
+    return Segmentation(
+        point_segments, parents, root_segment, False, values.astype(np.int64), details
+    )
+
+
+def segment_thin_structures(
+    points: np.ndarray,
+    up_axis: str = "z",
+    k: int = 15,
+    bifurcation_length: float = 0.1,
+    bifurcation_unit: str = "height",
+) -> Segmentation:
+    """Segment an unlabelled scan of a thin-structured plant (kNN → MST → bifurcations).
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+    up_axis : {"x", "y", "z"}
+    k : int
+        Neighbours per point in the kNN graph (thesis default 15).
+    bifurcation_length : float
+        The threshold c: a child subtree whose longest path exceeds it starts a branch.
+    bifurcation_unit : {"height", "units"}
+        c as a fraction of the plant's extent along the up axis, or in scan units.
+    """
+    points = _checked_points(points)
+    if k < 1:
+        raise ValueError(f"k: expected ≥ 1, received {k}")
+    if bifurcation_unit not in ("height", "units"):
+        raise ValueError(
+            f"bifurcation_unit: expected 'height' or 'units', received {bifurcation_unit!r}"
+        )
+    if not bifurcation_length > 0:
+        raise ValueError(f"bifurcation_length: expected > 0, received {bifurcation_length}")
+    n = len(points)
+    axis = up_index(up_axis)
+    height = float(np.ptp(points[:, axis]))
+    threshold = bifurcation_length * height if bifurcation_unit == "height" else bifurcation_length
+    graph, bridges = _connected_knn_graph(points, min(k, n - 1))
+    tree = minimum_spanning_tree(graph)
+    tree = (tree + tree.T).tocsr()
+    root_point = int(np.argmin(points[:, axis]))
+    order, predecessors = breadth_first_order(
+        tree, root_point, directed=False, return_predecessors=True
+    )
+    parent_point = predecessors.astype(np.int64)
+    parent_point[root_point] = -1
+    edge_length = np.zeros(n)
+    nonroot = order[1:]
+    edge_length[nonroot] = np.linalg.norm(points[nonroot] - points[parent_point[nonroot]], axis=1)
+    parents_list, lengths, longest_list = parent_point.tolist(), edge_length.tolist(), [0.0] * n
+    for node in reversed(order.tolist()):
+        parent = parents_list[node]
+        if parent >= 0:
+            candidate = longest_list[node] + lengths[node]
+            if candidate > longest_list[parent]:
+                longest_list[parent] = candidate
+    longest = np.array(longest_list)
+    # A bifurcation: more than one child u with m_u > c; cut the edges to those children.
+    long_child = (parent_point >= 0) & (longest > threshold)
+    long_children_per_node = np.bincount(parent_point[long_child], minlength=n)
+    cut = long_child & (long_children_per_node[np.maximum(parent_point, 0)] > 1)
+    keep = (parent_point >= 0) & ~cut
+    kept = coo_matrix(
+        (np.ones(int(keep.sum())), (np.flatnonzero(keep), parent_point[keep])), shape=(n, n)
+    )
+    _, components = connected_components(kept, directed=False)
+    # Number segments in BFS order of their first point, root segment first: stable and readable.
+    first_seen = np.full(components.max() + 1, n)
+    np.minimum.at(first_seen, components[order], np.arange(n))
+    renumber = np.argsort(np.argsort(first_seen))
+    point_segments = renumber[components].astype(np.int64)
+    count = int(point_segments.max()) + 1
+    parents = np.full(count, -1, dtype=np.int64)
+    for child_point in np.flatnonzero(cut):
+        parents[point_segments[child_point]] = point_segments[parent_point[child_point]]
+    root = int(point_segments[root_point])
+    details = {
+        "method": "thin_structures",
+        "k": int(k),
+        "bifurcation_length": float(bifurcation_length),
+        "bifurcation_unit": bifurcation_unit,
+        "threshold_units": float(threshold),
+        "bridged_components": int(bridges),
+        "root_point": root_point,
+    }
+    return Segmentation(point_segments, parents, root, False, np.full(count, VIRTUAL), details)
+
+
+def _connected_knn_graph(points: np.ndarray, k: int) -> tuple[csr_matrix, int]:
+    """Symmetric kNN distance graph; where it falls apart, joined by the shortest links."""
+    n = len(points)
+    tree = cKDTree(points)
+    distances, neighbours = tree.query(points, k=k + 1)
+    rows = np.repeat(np.arange(n), k)
+    columns = neighbours[:, 1:].ravel()
+    weights = np.maximum(distances[:, 1:].ravel(), 1e-12)  # duplicates: keep the edge
+    graph = coo_matrix((weights, (rows, columns)), shape=(n, n)).tocsr()
+    graph = graph.maximum(graph.T)
+    count, components = connected_components(graph, directed=False)
+    if count == 1:
+        return graph, 0
+    # Spanning tree of the components over their closest point pairs.
+    members = [np.flatnonzero(components == c) for c in range(count)]
+    trees = [cKDTree(points[m]) for m in members]
+    links = []
+    for a in range(count):
+        for b in range(a + 1, count):
+            small, large = (a, b) if len(members[a]) <= len(members[b]) else (b, a)
+            gaps, nearest = trees[large].query(points[members[small]])
+            best = int(np.argmin(gaps))
+            links.append(
+                (
+                    float(gaps[best]),
+                    int(members[small][best]),
+                    int(members[large][nearest[best]]),
+                    a,
+                    b,
+                )
+            )
+    component_graph = coo_matrix(
+        ([max(g, 1e-12) for g, *_ in links], ([a for *_, a, _ in links], [b for *_, b in links])),
+        shape=(count, count),
+    )
+    chosen = minimum_spanning_tree(component_graph).tocoo()
+    chosen_pairs = set(zip(chosen.row.tolist(), chosen.col.tolist(), strict=True))
+    extra = [(gap, i, j) for gap, i, j, a, b in links if (a, b) in chosen_pairs]
+    bridge = coo_matrix(
+        (
+            [max(g, 1e-12) for g, _, _ in extra],
+            ([i for _, i, _ in extra], [j for _, _, j in extra]),
+        ),
+        shape=(n, n),
+    )
+    bridge = bridge.tocsr()
+    return graph.maximum(bridge).maximum(bridge.T), len(extra)
+
+
+def _gap(first: cKDTree, second: cKDTree) -> float:
+    distances, _ = second.query(first.data)
+    return float(distances.min())
+
+
+def _checked_points(points) -> np.ndarray:
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2:
+        raise ValueError(f"points: expected (n ≥ 2, 3) coordinates, received shape {points.shape}")
+    return points

@@ -1,0 +1,1 @@
+"""Pictures: segmentation figures (numpy rasteriser) and, later, pyrender previews."""

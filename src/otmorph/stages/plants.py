@@ -1,0 +1,257 @@
+"""Plant-structure stages: align a sequence, segment a scan, match a scan pair."""
+
+from __future__ import annotations
+
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from otmorph.errors import NumericalWarning
+from otmorph.io.artifacts import read_npz, write_json, write_npz
+from otmorph.io.images import write_png
+from otmorph.io.segmentation import segmentation_arrays, segmentation_from_arrays
+from otmorph.plants.align import align_pair, apply_transform
+from otmorph.plants.axes import up_index
+from otmorph.plants.match import match_segments
+from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
+from otmorph.plants.virtual import decay_target, growth_source
+from otmorph.render.segmentation_figure import segmentation_figure
+from otmorph.stages.logs import Progress, stage_logger
+
+ALIGN_METHODS = ("icp", "none")
+
+
+def align_sequence(
+    scan_arrays: list[str | Path],
+    up_axis: str,
+    method: str,
+    seed: int,
+    output_arrays: str | Path,
+    output_summary: str | Path,
+) -> None:
+    """Align every scan to its predecessor, into the first scan's frame.
+
+    Writes ``points_NNN`` (and ``labels_NNN`` where labelled) per scan to
+    ``output_arrays`` and, per scan, the 4 × 4 transform, fitness, RMSE and
+    whether ICP was accepted to ``output_summary``.
+    """
+    if method not in ALIGN_METHODS:
+        raise ValueError(f"method: expected one of {ALIGN_METHODS}, received {method!r}")
+    logger = stage_logger()
+    progress = Progress("align scans", len(scan_arrays))
+    arrays: dict[str, np.ndarray] = {}
+    scans = []
+    previous = None
+    for index, path in enumerate(scan_arrays):
+        scan = read_npz(path)
+        points = scan["points"]
+        record = {
+            "index": index,
+            "transform": np.eye(4).tolist(),
+            "fitness": None,
+            "rmse": None,
+            "accepted": True,
+            "start_angle_deg": 0.0,
+            "warning": None,
+        }
+        if method == "icp" and previous is not None:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", NumericalWarning)
+                result = align_pair(points, previous, up_axis=up_axis, seed=seed)
+            for warning in caught:
+                logger.warning("scan %d: %s", index, warning.message)
+                record["warning"] = str(warning.message)
+            points = apply_transform(points, result.transform)
+            record.update(
+                transform=result.transform.tolist(),
+                fitness=result.fitness,
+                rmse=result.rmse,
+                accepted=result.accepted,
+                start_angle_deg=result.start_angle_deg,
+            )
+        arrays[f"points_{index:03d}"] = points
+        if "labels" in scan:
+            arrays[f"labels_{index:03d}"] = scan["labels"]
+        scans.append(record)
+        previous = points
+        progress.step(index + 1, f"(fitness {record['fitness']}, rmse {record['rmse']})")
+    write_npz(output_arrays, arrays)
+    write_json(output_summary, {"method": method, "up_axis": up_axis, "scans": scans})
+
+
+def segment_scan(
+    aligned: str | Path,
+    index: int,
+    labels: str,
+    up_axis: str,
+    settings: dict,
+    output_arrays: str | Path,
+    output_summary: str | Path,
+    output_picture: str | Path,
+) -> None:
+    """Segment one aligned scan and build its hierarchy; write arrays, summary and picture.
+
+    Parameters
+    ----------
+    aligned : path
+        The sequence's ``aligned.npz``.
+    index : int
+        Scan index.
+    labels : {"none", "column", "parts"}
+        Labelled scans use :func:`hierarchy_from_labels`, others
+        :func:`segment_thin_structures`.
+    settings : dict
+        The sequence's ``segment`` config (k, bifurcation_length,
+        bifurcation_unit, contact_distance, root).
+    """
+    started = time.perf_counter()
+    arrays = read_npz(aligned)
+    points = arrays[f"points_{index:03d}"]
+    if labels == "none":
+        segmentation = segment_thin_structures(
+            points,
+            up_axis,
+            k=settings["k"],
+            bifurcation_length=settings["bifurcation_length"],
+            bifurcation_unit=settings["bifurcation_unit"],
+        )
+    else:
+        segmentation = hierarchy_from_labels(
+            points,
+            arrays[f"labels_{index:03d}"],
+            up_axis,
+            distance=settings["contact_distance"],
+            root=settings["root"],
+        )
+    sizes = segmentation.sizes()
+    empty = [
+        int(s)
+        for s in np.flatnonzero(sizes == 0)
+        if s != segmentation.root or not segmentation.virtual_root
+    ]
+    if empty:
+        raise ValueError(f"scan {index}: segments {empty} hold no points")
+    write_npz(output_arrays, {"points": points, **segmentation_arrays(segmentation)})
+    write_json(
+        output_summary,
+        {
+            "index": index,
+            "segments": segmentation.count,
+            "root": segmentation.root,
+            "virtual_root": segmentation.virtual_root,
+            "hierarchy": [
+                [int(parent), int(child)]
+                for child, parent in enumerate(segmentation.parents)
+                if parent >= 0
+            ],
+            "provenance": [
+                {
+                    "segment": segment,
+                    "points": int(sizes[segment]),
+                    "origin": (
+                        "virtual root"
+                        if segmentation.virtual_root and segment == segmentation.root
+                        else f"label {int(segmentation.source_labels[segment])}"
+                        if segmentation.source_labels[segment] >= 0
+                        else "geometry"
+                    ),
+                }
+                for segment in range(segmentation.count)
+            ],
+            "details": segmentation.details,
+        },
+    )
+    write_png(output_picture, segmentation_figure(points, segmentation, up_axis))
+    stage_logger().info(
+        "scan %d: %d points → %d segments in %.2f s",
+        index,
+        len(points),
+        segmentation.count,
+        time.perf_counter() - started,
+    )
+
+
+def match_pair(
+    segment_p: str | Path,
+    segment_q: str | Path,
+    index: int,
+    labels: str,
+    up_axis: str,
+    settings: dict,
+    output_arrays: str | Path,
+    output_summary: str | Path,
+) -> None:
+    """Match the segments of scans ``index`` and ``index + 1``; make the virtual segments.
+
+    Writes the matches to ``output_summary`` and, per growth match ``m``,
+    ``growth_MMM_source`` (indices into P of the duplicated points) and, per
+    decay match, ``decay_MMM_source`` (indices into P) and ``decay_MMM_target``
+    (their end positions) to ``output_arrays``.
+    """
+    started = time.perf_counter()
+    arrays_p, arrays_q = read_npz(segment_p), read_npz(segment_q)
+    points_p, points_q = arrays_p["points"], arrays_q["points"]
+    segmentation_p = segmentation_from_arrays(arrays_p)
+    segmentation_q = segmentation_from_arrays(arrays_q)
+    consistent = labels != "none" and settings["consistent_labels"]
+    matches = match_segments(
+        points_p,
+        segmentation_p,
+        points_q,
+        segmentation_q,
+        by="labels" if consistent else "shape",
+        wasserstein_points=settings["wasserstein_points"],
+        merge=labels == "none",
+    )
+    floor = float(points_q[:, up_index(up_axis)].min())
+    virtual: dict[str, np.ndarray] = {}
+    records = []
+    for number, match in enumerate(matches):
+        record = {
+            "kind": match.kind,
+            "source_segments": list(match.source),
+            "target_segments": list(match.target),
+            "distance": match.distance,
+            "anchor_segments": list(match.anchor),
+        }
+        if match.kind == "growth":
+            anchor = np.concatenate([segmentation_p.members(s) for s in match.anchor] or [[]])
+            grown = points_q[np.concatenate([segmentation_q.members(s) for s in match.target])]
+            source = growth_source(
+                points_p, anchor.astype(np.int64), grown, settings["growth_points"]
+            )
+            virtual[f"growth_{number:03d}_source"] = source
+            record["virtual"] = {
+                "side": "source",
+                "points": len(source),
+                "from": "nearest points of the anchor segments in P",
+            }
+        elif match.kind == "decay":
+            source = np.concatenate([segmentation_p.members(s) for s in match.source])
+            virtual[f"decay_{number:03d}_source"] = source
+            virtual[f"decay_{number:03d}_target"] = decay_target(
+                points_p[source], floor, up_axis, settings["decay"]
+            )
+            record["virtual"] = {
+                "side": "target",
+                "points": len(source),
+                "from": f"lost points, {settings['decay']}",
+            }
+        records.append(record)
+    counts = {kind: sum(m.kind == kind for m in matches) for kind in ("matched", "growth", "decay")}
+    write_npz(output_arrays, virtual)
+    write_json(
+        output_summary,
+        {
+            "pair": [index, index + 1],
+            "by": "labels" if consistent else "shape",
+            "counts": counts,
+            "matches": records,
+            "segments": [segmentation_p.count, segmentation_q.count],
+        },
+    )
+    stage_logger().info(
+        "pair %d→%d: %s in %.2f s", index, index + 1, counts, time.perf_counter() - started
+    )

@@ -1,0 +1,83 @@
+"""Coarse alignment: recovery of known rigid motions, rejection, reproducibility."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from otmorph.errors import NumericalWarning
+from otmorph.plants.align import align_pair, apply_transform, base_anchor
+from otmorph.synthetic.plants import PlantModel, synthetic_scan
+
+TIMES = [0.0, 2.0, 3.0, 5.0]
+
+
+def _turn(degrees):
+    angle = np.radians(degrees)
+    return np.array(
+        [[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1.0]]
+    )
+
+
+def _rotation_error_deg(rotation):
+    return np.degrees(np.arccos(np.clip((np.trace(rotation) - 1) / 2, -1, 1)))
+
+
+@pytest.fixture(scope="module")
+def model():
+    return PlantModel(TIMES, preset="ci", seed=1)
+
+
+@pytest.mark.parametrize("degrees", [35.0, 170.0, -100.0])
+def test_recovers_a_far_rigid_motion_of_the_same_plant(model, degrees):
+    target = synthetic_scan(model, 2).points
+    other = PlantModel(TIMES, preset="ci", seed=1)  # same plant, a second sampling
+    source = synthetic_scan(other, 2).points[::2] + np.random.default_rng(1).normal(
+        0, 0.3, (len(target[::2]), 3)
+    )
+    moved = source @ _turn(degrees).T + [2000.0, -1500.0, 300.0]  # metres away, turned
+    result = align_pair(moved, target)
+    assert result.accepted
+    back = apply_transform(moved, result.transform)
+    assert _rotation_error_deg(result.transform[:3, :3] @ _turn(degrees)) < 0.5
+    assert np.linalg.norm(back - source, axis=1).mean() < 0.5  # mm, noise is 0.3
+
+
+def test_growth_between_scans_still_aligns_coarsely(model):
+    earlier, later = synthetic_scan(model, 1).points, synthetic_scan(model, 2).points
+    moved = later @ _turn(60).T + [800.0, 900.0, 0.0]
+    result = align_pair(moved, earlier)
+    assert result.accepted and result.fitness > 0.7  # the new parts have no correspondence
+    assert _rotation_error_deg(result.transform[:3, :3] @ _turn(60)) < 5.0
+    offset = apply_transform(moved, result.transform) - later
+    assert np.linalg.norm(offset, axis=1).mean() < 5.0  # mm, on a 100 mm plant
+
+
+def test_transform_is_reproducible_bit_for_bit(model):
+    source = synthetic_scan(model, 2).points @ _turn(20).T + [100.0, 0, 0]
+    target = synthetic_scan(model, 1).points
+    first, second = align_pair(source, target), align_pair(source, target)
+    assert first.transform.tobytes() == second.transform.tobytes()
+
+
+def test_divergent_result_is_rejected_with_figures(model):
+    target = synthetic_scan(model, 1).points
+    blob = np.random.default_rng(0).normal(size=(500, 3)) * 30.0 + [0, 0, 50]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = align_pair(blob, target)
+    assert not result.accepted
+    messages = [str(w.message) for w in caught if issubclass(w.category, NumericalWarning)]
+    assert messages and "ICP rejected: fitness" in messages[0] and "RMSE" in messages[0]
+    # the fallback moves the blob's base onto the plant's base (same band for both)
+    band = 0.05 * np.ptp(target[:, 2])
+    np.testing.assert_allclose(
+        base_anchor(apply_transform(blob, result.transform), "z", band),
+        base_anchor(target, "z", band),
+        atol=1e-9,
+    )
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match=r"source: expected \(n ≥ 3, 3\)"):
+        align_pair(np.zeros((2, 3)), np.zeros((10, 3)))

@@ -1,0 +1,124 @@
+"""Segmentation and hierarchies against the synthetic plant's known parts."""
+
+import numpy as np
+import pytest
+
+from otmorph.plants.evaluate import adjusted_rand_index
+from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
+from otmorph.synthetic.plants import PlantModel, _bezier, synthetic_scan
+
+TIMES = [0.0, 1.5, 3.0, 4.5]
+
+
+@pytest.fixture(scope="module", params=[1, 3])
+def sequence(request):
+    model = PlantModel(TIMES, preset="ci", seed=request.param)
+    return model, [synthetic_scan(model, index) for index in range(len(TIMES))]
+
+
+def _is_tree(segmentation):
+    for segment in range(segmentation.count):
+        seen, current = set(), segment
+        while current != segmentation.root:
+            assert current not in seen and current >= 0, "hierarchy has a cycle or orphan"
+            seen.add(current)
+            current = segmentation.parents[current]
+    return segmentation.parents[segmentation.root] == -1
+
+
+def test_labelled_hierarchy_is_the_true_one(sequence):
+    model, scans = sequence
+    for scan in scans:
+        segmentation = hierarchy_from_labels(scan.points, scan.labels)
+        assert _is_tree(segmentation)
+        parts = segmentation.source_labels
+        assert parts[segmentation.root] == 0  # the stem
+        for segment, parent in enumerate(segmentation.parents):
+            if parent >= 0:
+                assert parts[parent] == model.parts[parts[segment]].parent
+
+
+def test_virtual_root_and_named_root(sequence):
+    _, scans = sequence
+    scan = scans[2]
+    virtual = hierarchy_from_labels(scan.points, scan.labels, root="virtual")
+    assert virtual.virtual_root and len(virtual.members(virtual.root)) == 0
+    assert set(virtual.parents) == {-1, virtual.root}
+    named = hierarchy_from_labels(scan.points, scan.labels, root=2)
+    assert named.source_labels[named.root] == 2 and _is_tree(named)
+
+
+def test_segments_out_of_reach_are_hung_under_the_nearest(rng):
+    points = np.concatenate(
+        [rng.normal(0, 1, (100, 3)), rng.normal(0, 1, (100, 3)) + np.array([0, 0, 50])]
+    )
+    labels = np.repeat([0, 1], 100)
+    segmentation = hierarchy_from_labels(points, labels, distance=0.5)
+    assert segmentation.details["unreached_segments"] == 1
+    assert segmentation.parents.tolist() == [-1, 0]
+
+
+def _thesis_ideal(model, scan):
+    """True parts with the stem cut where branches leave it, as the thesis' method cuts."""
+    frames = model._frames(scan.time)
+    cuts = sorted(
+        _bezier(frames[0], model.parts[label].attach)[2]
+        for label in frames
+        if model.parts[label].parent == 0
+    )
+    ideal = scan.true_labels.copy()
+    stem = ideal == 0
+    ideal[stem] = 1000 + np.searchsorted(cuts, scan.true_points[stem, 2])
+    return ideal
+
+
+def test_thin_structure_segmentation_agrees_with_the_parts(sequence):
+    model, scans = sequence
+    for scan in scans:
+        segmentation = segment_thin_structures(scan.points, "z", k=15, bifurcation_length=0.15)
+        assert _is_tree(segmentation)
+        truth = adjusted_rand_index(scan.true_labels, segmentation.point_segments)
+        ideal = adjusted_rand_index(_thesis_ideal(model, scan), segmentation.point_segments)
+        # The method cuts the stem at every bifurcation, which alone limits the ARI against the
+        # true parts to 0.50–0.66 on these plants (the ideal's own ARI); wide leaf blades are
+        # not thin structures and are split further. Measured: truth 0.31–0.46, ideal 0.59–0.72.
+        assert truth > 0.25 and ideal > 0.5, (truth, ideal)
+        root_part = np.bincount(scan.true_labels[segmentation.members(segmentation.root)]).argmax()
+        assert root_part == 0  # rooted at the stem
+        assert segmentation.details["bridged_components"] == 0
+
+
+def test_threshold_in_units_or_height(sequence):
+    _, scans = sequence
+    points = scans[3].points
+    height = np.ptp(points[:, 2])
+    by_height = segment_thin_structures(points, bifurcation_length=0.15)
+    by_units = segment_thin_structures(
+        points, bifurcation_length=0.15 * height, bifurcation_unit="units"
+    )
+    np.testing.assert_array_equal(by_height.point_segments, by_units.point_segments)
+    assert segment_thin_structures(points, bifurcation_length=0.05).count > by_height.count
+
+
+def test_a_graph_that_falls_apart_is_bridged(rng):
+    line = np.column_stack([np.zeros(200), np.zeros(200), np.linspace(0, 100, 200)])
+    far_twig = np.column_stack([np.linspace(0, 40, 80) + 300, np.zeros(80), np.full(80, 60.0)])
+    points = np.concatenate([line, far_twig]) + rng.normal(0, 0.05, (280, 3))
+    segmentation = segment_thin_structures(
+        points, k=5, bifurcation_length=10, bifurcation_unit="units"
+    )
+    assert segmentation.details["bridged_components"] == 1
+    assert _is_tree(segmentation)
+    assert segmentation.root == segmentation.point_segments[np.argmin(points[:, 2])]
+
+
+def test_bad_parameters(rng):
+    points = rng.normal(size=(50, 3))
+    with pytest.raises(ValueError, match="bifurcation_unit"):
+        segment_thin_structures(points, bifurcation_unit="percent")
+    with pytest.raises(ValueError, match="k: expected ≥ 1"):
+        segment_thin_structures(points, k=0)
+    with pytest.raises(ValueError, match=r"labels: expected shape \(50,\)"):
+        hierarchy_from_labels(points, np.zeros(10))
+    with pytest.raises(ValueError, match="root: label 7 does not occur"):
+        hierarchy_from_labels(points, np.zeros(50), root=7)
