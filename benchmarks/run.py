@@ -57,6 +57,30 @@ ingest_paint(PAINT_FULL, f"{work}/p.npz", f"{work}/p.json")
 """,
 }
 
+# Segmentation and matching against points per scan: the last two scans of a synthetic
+# "large" sequence (about 301k and 326k points) subsampled to N points each, no labels,
+# workflow defaults. Peak RSS includes generating the plant.
+_STRUCTURE = """
+import numpy as np
+from otmorph.plants.match import match_segments
+from otmorph.plants.segment import segment_thin_structures
+from otmorph.synthetic.plants import PlantModel, synthetic_scan
+model = PlantModel([0.0, 0.9, 1.0], preset="large", seed=1)
+rng = np.random.default_rng(0)
+clouds = [synthetic_scan(model, index, labels="none").points for index in (1, 2)]
+clouds = [cloud[np.sort(rng.choice(len(cloud), min(COUNT, len(cloud)), replace=False))]
+          for cloud in clouds]
+# timed
+segmentations = [segment_thin_structures(cloud, voxel_fraction=0.02, min_segment_fraction=0.01)
+                 for cloud in clouds]
+match_segments(clouds[0], segmentations[0], clouds[1], segmentations[1], merge=True,
+               rescue_factor=2.0)
+"""
+for _count in (5000, 50000, 260000):
+    CASES[f"segment 2 scans + match, {_count:,} points each (synthetic large)"] = (
+        f"COUNT = {_count}\n" + _STRUCTURE
+    )
+
 TOMATO_CASES: dict[str, str] = {
     "ingest_scan tomato 03-10.ply (261k points), otmorph PLY reader": """
 from otmorph.io.scans import load_scan

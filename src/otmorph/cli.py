@@ -108,6 +108,8 @@ def _segment(arguments):
             "k": arguments.k,
             "bifurcation_length": arguments.bifurcation_length,
             "bifurcation_unit": arguments.bifurcation_unit,
+            "voxel_fraction": arguments.voxel_fraction,
+            "min_segment_fraction": arguments.min_segment_fraction,
             "contact_distance": arguments.contact_distance,
             "root": root,
         },
@@ -131,6 +133,7 @@ def _hierarchy_match(arguments):
             "growth_points": arguments.growth_points,
             "decay": arguments.decay,
             "wasserstein_points": arguments.wasserstein_points,
+            "rescue_factor": arguments.rescue_factor,
         },
         "output_arrays": arguments.output_arrays,
         "output_summary": arguments.output_summary,
@@ -239,6 +242,8 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--k", type=int, default=15)
     command.add_argument("--bifurcation-length", type=float, default=0.15)
     command.add_argument("--bifurcation-unit", choices=("height", "units"), default="height")
+    command.add_argument("--voxel-fraction", type=float, default=0.02)
+    command.add_argument("--min-segment-fraction", type=float, default=0.01)
     command.add_argument("--contact-distance", type=float, default=None)
     command.add_argument("--root", default="lowest", help="lowest, virtual or a label")
     command.add_argument("--output-arrays", required=True)
@@ -258,6 +263,7 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--growth-points", type=int, default=30)
     command.add_argument("--decay", choices=("fall", "fade"), default="fall")
     command.add_argument("--wasserstein-points", type=int, default=400)
+    command.add_argument("--rescue-factor", type=float, default=2.0)
     command.add_argument("--output-arrays", required=True)
     command.add_argument("--output-summary", required=True)
     command.set_defaults(stage=_hierarchy_match)

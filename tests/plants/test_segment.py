@@ -122,3 +122,20 @@ def test_bad_parameters(rng):
         hierarchy_from_labels(points, np.zeros(10))
     with pytest.raises(ValueError, match="root: label 7 does not occur"):
         hierarchy_from_labels(points, np.zeros(50), root=7)
+
+
+def test_voxel_graph_and_small_segment_merging(sequence):
+    _, scans = sequence
+    for scan in scans:
+        segmentation = segment_thin_structures(
+            scan.points, bifurcation_length=0.15, voxel_fraction=0.02, min_segment_fraction=0.01
+        )
+        assert _is_tree(segmentation)
+        sizes = segmentation.sizes()
+        others = np.delete(sizes, segmentation.root)
+        assert (others >= 0.01 * len(scan.points)).all()
+        assert segmentation.details["graph_nodes"] < len(scan.points)
+        # measured on these plants: ARI 0.32–0.46 against the true parts
+        assert adjusted_rand_index(scan.true_labels, segmentation.point_segments) > 0.28
+        root_part = np.bincount(scan.true_labels[segmentation.members(segmentation.root)]).argmax()
+        assert root_part == 0

@@ -116,6 +116,17 @@ properties:
               type: string
               enum: [height, units]
               default: height
+            voxel_fraction:
+              description: Unlabelled scans; build the graph on a voxel grid with cells of this fraction of the height (0 = raw points, the thesis' method).
+              type: number
+              minimum: 0
+              default: 0.02
+            min_segment_fraction:
+              description: Unlabelled scans; merge segments with fewer than this share of the points into their parent (0 = keep all).
+              type: number
+              minimum: 0
+              exclusiveMaximum: 1
+              default: 0.01
             contact_distance:
               description: Labelled scans; segments closer than this are parent and child (scan units; null = 3 × median point spacing).
               type: [number, "null"]
@@ -146,6 +157,11 @@ properties:
               type: string
               enum: [fall, fade]
               default: fall
+            rescue_factor:
+              description: Unlabelled scans; pair left-over decay and growth segments whose Wasserstein distance is at most this many times the median of the hierarchy walk's matches (0 = off).
+              type: number
+              minimum: 0
+              default: 2.0
             wasserstein_points:
               description: Largest segment solved exactly for Wasserstein distances; larger ones are quantised (error bound reported).
               type: integer

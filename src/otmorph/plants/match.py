@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import ot
+from scipy.optimize import linear_sum_assignment
 
 from otmorph.plants.segment import Segmentation
 from otmorph.plants.wasserstein import DEFAULT_MAX_POINTS, wasserstein2
@@ -70,6 +71,7 @@ def match_segments(
     by: str = "shape",
     wasserstein_points: int = DEFAULT_MAX_POINTS,
     merge: bool = True,
+    rescue_factor: float = 0.0,
 ) -> list[SegmentMatch]:
     """Match the segments of two successive scans.
 
@@ -86,6 +88,12 @@ def match_segments(
         segmentations, where a new branch splits its parent segment; labelled
         parts are not split by growth, and merging them only glues distinct
         parts, so the stage turns it off for labelled scans.
+    rescue_factor : float
+        ``by="shape"``: after the walk, pair left-over decay and growth
+        segments whose d_w is at most this many times the median d_w of the
+        walk's matches (0 = off). For geometric segmentations, which cut wide
+        leaves differently from scan to scan; off for labelled parts, where a
+        lost leaf and a new one must not be paired.
 
     Returns
     -------
@@ -104,9 +112,12 @@ def match_segments(
             )
     if by not in ("shape", "labels"):
         raise ValueError(f"by: expected 'shape' or 'labels', received {by!r}")
+    if rescue_factor < 0:
+        raise ValueError(f"rescue_factor: expected ≥ 0, received {rescue_factor}")
     matcher = _Matcher(
         points_p, segmentation_p, points_q, segmentation_q, wasserstein_points, merge
     )
+    matcher.rescue_factor = rescue_factor
     return matcher.by_labels() if by == "labels" else matcher.by_shape()
 
 
@@ -249,7 +260,45 @@ class _Matcher:
                 assigned[0].add(p)
                 assigned[1].add(q)
                 pending.append(([p], [q]))
-        return matches
+        return self._rescue(matches) if self.rescue_factor > 0 else matches
+
+    def _rescue(self, matches: list[SegmentMatch]) -> list[SegmentMatch]:
+        """Pair left-over decay and growth segments that are close after all.
+
+        Where two segmentations cut a wide leaf differently, the hierarchy
+        walk sets pieces aside on both sides. Left-over P and Q segments are
+        assigned to each other (minimum total d_w); a pair is kept when its
+        d_w is at most ``rescue_factor`` times the median d_w of the matches
+        found by the walk.
+        """
+        matched = [m.distance for m in matches if m.kind == "matched" and m.distance is not None]
+        lost = [m for m in matches if m.kind == "decay"]
+        grown = [m for m in matches if m.kind == "growth"]
+        if not matched or not lost or not grown:
+            return matches
+        limit = self.rescue_factor * float(np.median(matched))
+        costs = np.array([[self.distance(d.source, g.target) for g in grown] for d in lost])
+        rows, columns = linear_sum_assignment(costs)
+        rescued = {(r, c) for r, c in zip(rows, columns, strict=True) if costs[r, c] <= limit}
+        if not rescued:
+            return matches
+        used_lost = {lost[r].source for r, _ in rescued}
+        used_grown = {grown[c].target for _, c in rescued}
+        kept = [
+            m
+            for m in matches
+            if not (
+                (m.kind == "decay" and m.source in used_lost)
+                or (m.kind == "growth" and m.target in used_grown)
+            )
+        ]
+        for row, column in sorted(rescued):
+            kept.append(
+                SegmentMatch(
+                    "matched", lost[row].source, grown[column].target, float(costs[row, column])
+                )
+            )
+        return kept
 
     def _merge(self, group_p, group_q, assigned) -> float | None:
         """Merge children of Q's group into it while that lowers d_w; the final d_w.

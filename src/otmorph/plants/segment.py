@@ -30,6 +30,7 @@ from scipy.sparse.csgraph import breadth_first_order, connected_components, mini
 from scipy.spatial import cKDTree
 
 from otmorph.plants.axes import up_index
+from otmorph.plants.voxels import voxel_centroids
 
 VIRTUAL = -1
 
@@ -178,8 +179,10 @@ def segment_thin_structures(
     points: np.ndarray,
     up_axis: str = "z",
     k: int = 15,
-    bifurcation_length: float = 0.1,
+    bifurcation_length: float = 0.15,
     bifurcation_unit: str = "height",
+    voxel_fraction: float = 0.0,
+    min_segment_fraction: float = 0.0,
 ) -> Segmentation:
     """Segment an unlabelled scan of a thin-structured plant (kNN → MST → bifurcations).
 
@@ -193,6 +196,15 @@ def segment_thin_structures(
         The threshold c: a child subtree whose longest path exceeds it starts a branch.
     bifurcation_unit : {"height", "units"}
         c as a fraction of the plant's extent along the up axis, or in scan units.
+    voxel_fraction : float
+        When > 0, the graph is built on the centroids of a voxel grid whose
+        cell is this fraction of the plant's height, and every point takes its
+        cell's segment. The MST of a dense surface cloud is full of long side
+        paths across wide leaves; at the scale of the structure it follows
+        the plant's skeleton. 0 runs the thesis' method on the raw points.
+    min_segment_fraction : float
+        Segments holding fewer than this share of the points are merged into
+        their parent (smallest first); 0 keeps every segment.
     """
     points = _checked_points(points)
     if k < 1:
@@ -203,10 +215,21 @@ def segment_thin_structures(
         )
     if not bifurcation_length > 0:
         raise ValueError(f"bifurcation_length: expected > 0, received {bifurcation_length}")
-    n = len(points)
+    if voxel_fraction < 0 or not 0 <= min_segment_fraction < 1:
+        raise ValueError(
+            f"voxel_fraction, min_segment_fraction: expected ≥ 0 and in [0, 1), received "
+            f"{voxel_fraction} and {min_segment_fraction}"
+        )
     axis = up_index(up_axis)
     height = float(np.ptp(points[:, axis]))
     threshold = bifurcation_length * height if bifurcation_unit == "height" else bifurcation_length
+    cell_of_point = np.arange(len(points))
+    all_points = points
+    if voxel_fraction > 0 and height > 0:
+        points, cell_of_point, _ = voxel_centroids(points, voxel_fraction * height)
+    n = len(points)
+    if n < 2:
+        raise ValueError(f"voxel_fraction: {voxel_fraction} leaves {n} cell; choose a finer grid")
     graph, bridges = _connected_knn_graph(points, min(k, n - 1))
     tree = minimum_spanning_tree(graph)
     tree = (tree + tree.T).tocsr()
@@ -245,17 +268,56 @@ def segment_thin_structures(
     parents = np.full(count, -1, dtype=np.int64)
     for child_point in np.flatnonzero(cut):
         parents[point_segments[child_point]] = point_segments[parent_point[child_point]]
-    root = int(point_segments[root_point])
+    root = int(point_segments[root_point])  # the segment of the MST root has no parent
+    point_segments = point_segments[cell_of_point]
+    point_segments, parents, root, merged = _merge_small_segments(
+        point_segments, parents, root, min_segment_fraction * len(all_points)
+    )
     details = {
         "method": "thin_structures",
         "k": int(k),
         "bifurcation_length": float(bifurcation_length),
         "bifurcation_unit": bifurcation_unit,
         "threshold_units": float(threshold),
+        "voxel_fraction": float(voxel_fraction),
+        "graph_nodes": int(n),
+        "min_segment_fraction": float(min_segment_fraction),
+        "merged_small_segments": int(merged),
         "bridged_components": int(bridges),
-        "root_point": root_point,
     }
+    count = len(parents)
     return Segmentation(point_segments, parents, root, False, np.full(count, VIRTUAL), details)
+
+
+def _merge_small_segments(point_segments, parents, root, minimum):
+    """Merge segments under ``minimum`` points into their parents; renumber in order."""
+    parents = parents.copy()
+    sizes = np.bincount(point_segments, minlength=len(parents)).astype(np.int64)
+    target = np.arange(len(parents))
+    alive = np.ones(len(parents), dtype=bool)
+    merged = 0
+    while True:
+        small = np.flatnonzero(alive & (sizes < minimum) & (parents >= 0))
+        if not len(small):
+            break
+        segment = int(small[np.lexsort((small, sizes[small]))[0]])
+        parent = int(parents[segment])
+        sizes[parent] += sizes[segment]
+        sizes[segment] = 0
+        alive[segment] = False
+        target[target == segment] = parent
+        parents[parents == segment] = parent
+        merged += 1
+    kept = np.flatnonzero(alive)
+    renumber = np.full(len(parents), -1)
+    renumber[kept] = np.arange(len(kept))
+    new_parents = np.where(parents[kept] >= 0, renumber[np.maximum(parents[kept], 0)], -1)
+    return (
+        renumber[target[point_segments]],
+        new_parents.astype(np.int64),
+        int(renumber[root]),
+        merged,
+    )
 
 
 def _connected_knn_graph(points: np.ndarray, k: int) -> tuple[csr_matrix, int]:

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 import ot
 
+from otmorph.plants.voxels import cell_keys, voxel_centroids
+
 DEFAULT_MAX_POINTS = 400
 
 
@@ -65,25 +67,31 @@ def wasserstein2(
     both = np.concatenate([first, second])
     origin = both.min(axis=0)
     extent = float(np.max(both.max(axis=0) - origin)) or 1.0
-    cell = extent / max_points  # the finest grid that could fit a curve; grown below
-    while True:
-        support_first, mass_first = _quantise(first, origin, cell)
-        support_second, mass_second = _quantise(second, origin, cell)
-        if max(len(support_first), len(support_second)) <= max_points:
-            break
-        cell *= 1.25
+
+    # The finest grid (steps of 1.25) on which neither set occupies more than max_points cells;
+    # the search starts at the size that suits a surface and walks down or up from there.
+    def occupied(cell):
+        return max(_cell_count(first, origin, cell), _cell_count(second, origin, cell))
+
+    cell = extent / np.sqrt(max_points)
+    if occupied(cell) <= max_points:
+        while cell > extent / max_points and occupied(cell / 1.25) <= max_points:
+            cell /= 1.25
+    else:
+        while occupied(cell) > max_points:
+            cell *= 1.25
+    support_first, mass_first = _quantise(first, origin, cell)
+    support_second, mass_second = _quantise(second, origin, cell)
     distance = _exact(support_first, mass_first, support_second, mass_second)
-    return WassersteinResult(distance, False, cell, float(np.sqrt(3.0) * cell))
+    return WassersteinResult(distance, False, float(cell), float(np.sqrt(3.0) * cell))
+
+
+def _cell_count(points, origin, cell) -> int:
+    return len(np.unique(cell_keys(points, cell, origin)))
 
 
 def _quantise(points, origin, cell):
-    keys = np.floor((points - origin) / cell).astype(np.int64)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.ravel()
-    centroids = np.stack(
-        [np.bincount(inverse, points[:, axis]) / counts for axis in range(points.shape[1])],
-        axis=1,
-    )
+    centroids, _, counts = voxel_centroids(points, cell, origin)
     return centroids, counts / len(points)
 
 

@@ -104,7 +104,8 @@ def segment_scan(
         :func:`segment_thin_structures`.
     settings : dict
         The sequence's ``segment`` config (k, bifurcation_length,
-        bifurcation_unit, contact_distance, root).
+        bifurcation_unit, voxel_fraction, min_segment_fraction,
+        contact_distance, root).
     """
     started = time.perf_counter()
     arrays = read_npz(aligned)
@@ -116,6 +117,8 @@ def segment_scan(
             k=settings["k"],
             bifurcation_length=settings["bifurcation_length"],
             bifurcation_unit=settings["bifurcation_unit"],
+            voxel_fraction=settings["voxel_fraction"],
+            min_segment_fraction=settings["min_segment_fraction"],
         )
     else:
         segmentation = hierarchy_from_labels(
@@ -204,6 +207,7 @@ def match_pair(
         by="labels" if consistent else "shape",
         wasserstein_points=settings["wasserstein_points"],
         merge=labels == "none",
+        rescue_factor=settings["rescue_factor"] if labels == "none" else 0.0,
     )
     floor = float(points_q[:, up_index(up_axis)].min())
     virtual: dict[str, np.ndarray] = {}
