@@ -92,7 +92,7 @@ def align_pair(
     start_angles: int = 8,
     max_distance_fraction: float = 0.05,
     min_fitness: float = 0.5,
-    max_rmse_fraction: float = 0.02,
+    max_rmse_fraction: float = 0.035,
     icp_points: int = 20000,
     seed: int = 0,
 ) -> AlignmentResult:
@@ -110,7 +110,10 @@ def align_pair(
     max_distance_fraction : float
         ICP correspondence distance as a fraction of the target's bounding-box diagonal.
     min_fitness, max_rmse_fraction : float
-        Acceptance thresholds (RMSE as a fraction of the diagonal).
+        Acceptance thresholds (RMSE as a fraction of the diagonal). The inlier
+        RMSE can never exceed the correspondence distance (5 % of the
+        diagonal); a grown plant aligned well sits near 2–3 %, a diverged one
+        shows as low fitness or an RMSE near the cut-off.
     icp_points : int
         ICP runs on at most this many points of each cloud (seeded subsample);
         the polish uses all points.
