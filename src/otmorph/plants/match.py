@@ -175,33 +175,23 @@ class _Matcher:
                 matches.append(SegmentMatch("matched", (s,), (t,), self.distance((s,), (t,))))
         for t, label in enumerate(labels[1]):
             if int(label) not in index_p:
-                matches.append(SegmentMatch("growth", (), (t,), None, self._labels_anchor(t)))
+                anchor = self._labelled_ancestor(1, t) or (self.segmentations[0].root,)
+                matches.append(SegmentMatch("growth", (), (t,), None, anchor))
         for s, label in enumerate(labels[0]):
             if int(label) not in index_q:
-                matches.append(SegmentMatch("decay", (s,), (), None, self._decay_anchor(s)))
+                matches.append(SegmentMatch("decay", (s,), (), None, self._labelled_ancestor(0, s)))
         return matches
 
-    def _labels_anchor(self, target) -> tuple[int, ...]:
-        """P segment of the nearest ancestor of ``target`` whose label P also has."""
-        segmentation_p, segmentation_q = self.segmentations
-        p_of_label = {int(label): s for s, label in enumerate(segmentation_p.source_labels)}
-        current = segmentation_q.parents[target]
+    def _labelled_ancestor(self, side: int, segment: int) -> tuple[int, ...]:
+        """The other scan's segment for the nearest ancestor of ``segment`` whose label it has."""
+        own, other = self.segmentations[side], self.segmentations[1 - side]
+        of_label = {int(label): s for s, label in enumerate(other.source_labels)}
+        current = own.parents[segment]
         while current >= 0:
-            label = int(segmentation_q.source_labels[current])
-            if label in p_of_label:
-                return (p_of_label[label],)
-            current = segmentation_q.parents[current]
-        return (segmentation_p.root,)
-
-    def _decay_anchor(self, source) -> tuple[int, ...]:
-        segmentation_p, segmentation_q = self.segmentations
-        q_of_label = {int(label): t for t, label in enumerate(segmentation_q.source_labels)}
-        parent = segmentation_p.parents[source]
-        while parent >= 0:
-            label = int(segmentation_p.source_labels[parent])
-            if label in q_of_label:
-                return (q_of_label[label],)
-            parent = segmentation_p.parents[parent]
+            label = int(own.source_labels[current])
+            if label in of_label:
+                return (of_label[label],)
+            current = own.parents[current]
         return ()
 
     # -------------------------------------------------------------------- shape
