@@ -10,10 +10,10 @@
   least 1 % — unless that child is closer to one of P's children than the
   merged groups are to each other (then it is a child correspondence, not a
   piece of a split segment; this guard is ours) — and the remaining children
-  are matched by optimal transport over their pairwise d_w. Where one side
-  has more children, the child with the largest d_w to every child of the
-  other side is set aside as growth (in Q) or decay (in P), repeatedly, until
-  the counts agree. The new matches are processed in turn.
+  are matched by optimal transport over their pairwise d_w: the pairing
+  with the least total distance (an assignment; with equal counts the same
+  as OT between uniform masses). Children left over on the larger side grew
+  (in Q) or were lost (in P). The new matches are processed in turn.
 
 A grown segment's descendants in Q grow as well, and a lost segment's
 descendants in P are lost as well. Every growth match names its *anchor*, the
@@ -27,7 +27,6 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-import ot
 from scipy.optimize import linear_sum_assignment
 
 from otmorph.plants.segment import Segmentation
@@ -223,29 +222,22 @@ class _Matcher:
             costs = np.array(
                 [[self.distance((p,), (q,)) or 0.0 for q in children_q] for p in children_p]
             ).reshape(len(children_p), len(children_q))
-            while len(children_q) > len(children_p):
-                worst = int(np.argmax(costs.min(axis=0))) if len(children_p) else 0
-                grown = children_q.pop(worst)
-                costs = np.delete(costs, worst, axis=1)
-                for segment in self.subtree(1, grown):
+            # The pairing with the least total d_w; children left over on the larger side
+            # grew (Q) or were lost (P), with their subtrees.
+            rows, columns = linear_sum_assignment(costs)
+            for column in sorted(set(range(len(children_q))) - set(columns.tolist())):
+                for segment in self.subtree(1, children_q[column]):
                     assigned[1].add(segment)
                     matches.append(
                         SegmentMatch("growth", (), (segment,), None, tuple(sorted(group_p)))
                     )
-            while len(children_p) > len(children_q):
-                worst = int(np.argmax(costs.min(axis=1))) if len(children_q) else 0
-                lost = children_p.pop(worst)
-                costs = np.delete(costs, worst, axis=0)
-                for segment in self.subtree(0, lost):
+            for row in sorted(set(range(len(children_p))) - set(rows.tolist())):
+                for segment in self.subtree(0, children_p[row]):
                     assigned[0].add(segment)
                     matches.append(
                         SegmentMatch("decay", (segment,), (), None, tuple(sorted(group_q)))
                     )
-            if not children_p:
-                continue
-            uniform = np.full(len(children_p), 1.0 / len(children_p))
-            plan = ot.emd(uniform, uniform, costs)  # equal uniform masses: a permutation
-            for row, column in zip(*np.nonzero(plan > 0.5 / len(children_p)), strict=True):
+            for row, column in zip(rows, columns, strict=True):
                 p, q = children_p[row], children_q[column]
                 assigned[0].add(p)
                 assigned[1].add(q)
