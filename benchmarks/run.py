@@ -81,6 +81,22 @@ for _count in (5000, 50000, 260000):
         f"COUNT = {_count}\n" + _STRUCTURE
     )
 
+_EXACT = """
+import numpy as np
+import ot
+from otmorph.transport import solve_exact
+rng = np.random.default_rng(0)
+weights = np.full(SIZE, 1.0 / SIZE)
+cost = ot.dist(rng.normal(size=(SIZE, 3)), rng.normal(size=(SIZE, 3)))
+# timed
+solve_exact(weights, weights, cost, solver=SOLVER)
+"""
+for _size in (50, 200):
+    for _solver in ("network_simplex", "cbc"):
+        CASES[f"solve_exact {_size}×{_size}, {_solver}"] = (
+            f"SIZE = {_size}\nSOLVER = {_solver!r}\n" + _EXACT
+        )
+
 TOMATO_CASES: dict[str, str] = {
     "ingest_scan tomato 03-10.ply (261k points), otmorph PLY reader": """
 from otmorph.io.scans import load_scan
@@ -169,6 +185,11 @@ def main() -> None:
         "|---|---:|---:|",
     ]
     lines += [f"| {name} | {seconds:.3f} | {peak:.0f} |" for name, seconds, peak in rows]
+    lines.append("")
+    for size in (50, 200):
+        simplex = by_name[f"solve_exact {size}×{size}, network_simplex"]
+        cbc = by_name[f"solve_exact {size}×{size}, cbc"]
+        lines.append(f"Ratio CBC / network simplex at {size}×{size}: {cbc / simplex:.0f}.")
     ours = "ingest_scan tomato 03-10.ply (261k points), otmorph PLY reader"
     reference = "  same file, open3d.io.read_point_cloud (reference)"
     if ours in by_name:
