@@ -5,7 +5,7 @@ import pytest
 
 from otmorph.plants.evaluate import adjusted_rand_index
 from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
-from otmorph.synthetic.plants import PlantModel, _bezier, synthetic_scan
+from otmorph.synthetic.plants import PlantModel, branch_cut_labels, synthetic_scan
 
 TIMES = [0.0, 1.5, 3.0, 4.5]
 
@@ -58,27 +58,13 @@ def test_segments_out_of_reach_are_hung_under_the_nearest(rng):
     assert segmentation.parents.tolist() == [-1, 0]
 
 
-def _thesis_ideal(model, scan):
-    """True parts with the stem cut where branches leave it, as the thesis' method cuts."""
-    frames = model._frames(scan.time)
-    cuts = sorted(
-        _bezier(frames[0], model.parts[label].attach)[2]
-        for label in frames
-        if model.parts[label].parent == 0
-    )
-    ideal = scan.true_labels.copy()
-    stem = ideal == 0
-    ideal[stem] = 1000 + np.searchsorted(cuts, scan.true_points[stem, 2])
-    return ideal
-
-
 def test_thin_structure_segmentation_agrees_with_the_parts(sequence):
     model, scans = sequence
     for scan in scans:
         segmentation = segment_thin_structures(scan.points, "z", k=15, bifurcation_length=0.15)
         assert _is_tree(segmentation)
         truth = adjusted_rand_index(scan.true_labels, segmentation.point_segments)
-        ideal = adjusted_rand_index(_thesis_ideal(model, scan), segmentation.point_segments)
+        ideal = adjusted_rand_index(branch_cut_labels(model, scan), segmentation.point_segments)
         # The method cuts the stem at every bifurcation, which alone limits the ARI against the
         # true parts to 0.50–0.66 on these plants (the ideal's own ARI); wide leaf blades are
         # not thin structures and are split further. Measured: truth 0.31–0.46, ideal 0.59–0.72.

@@ -469,3 +469,21 @@ def _perpendicular_basis(tangent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     normal = np.cross(tangent, reference)
     normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
     return normal, np.cross(tangent, normal)
+
+
+def branch_cut_labels(model: PlantModel, scan: SyntheticScan) -> np.ndarray:
+    """True part labels with the stem cut where branches leave it, (n,) int64.
+
+    The segmentation of thesis §4.3.2 cuts the stem at every bifurcation, so
+    this is the partition it aims at; the stem's pieces get labels from 1000 up.
+    """
+    frames = model._frames(scan.time)
+    cuts = sorted(
+        float(_bezier(frames[0], model.parts[label].attach)[2])
+        for label in frames
+        if model.parts[label].parent == 0
+    )
+    labels = scan.true_labels.copy()
+    stem = labels == 0
+    labels[stem] = 1000 + np.searchsorted(cuts, scan.true_points[stem, 2])
+    return labels
