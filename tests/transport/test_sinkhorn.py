@@ -1,0 +1,113 @@
+"""Sparse Sinkhorn: marginals, approach to the exact value, feasibility, warnings, determinism."""
+
+import warnings
+
+import numpy as np
+import ot
+import pytest
+
+from otmorph.transport import (
+    InfeasibleSupportError,
+    SinkhornNotConvergedWarning,
+    knn_support,
+    round_plan,
+    solve_exact,
+    sparse_sinkhorn,
+    support_is_feasible,
+)
+
+
+def _helix(rng, n, scale=1.0):
+    t = np.linspace(0, 6, n)
+    base = np.column_stack([np.cos(t), np.sin(t), t / 5])
+    return (
+        base + rng.normal(0, 0.03, (n, 3)),
+        base[rng.permutation(n)] * scale + rng.normal(0, 0.03, (n, 3)),
+    )
+
+
+def test_plan_meets_marginals_on_the_sparse_support(rng):
+    x, y = _helix(rng, 300)
+    result = sparse_sinkhorn(x, y, tol=1e-6)
+    assert result.converged and result.marginal_error <= 1e-6
+    plan = result.plan.tocsr()
+    assert plan.shape == (300, 300) and plan.nnz == result.diagnostics["support_edges"]
+    assert (plan.data >= 0).all()
+    np.testing.assert_allclose(np.asarray(plan.sum(axis=1)).ravel(), 1 / 300, atol=1e-6)
+    np.testing.assert_allclose(np.asarray(plan.sum(axis=0)).ravel(), 1 / 300, atol=1e-6)
+    pairs = round_plan(plan)
+    assert set(pairs.source) == set(range(300)) and len(pairs.source) <= 600
+
+
+def test_entropic_value_approaches_the_exact_value(rng):
+    x = rng.normal(size=(40, 2))
+    y = rng.normal(size=(50, 2)) + 0.5
+    weights_x, weights_y = np.full(40, 1 / 40), np.full(50, 1 / 50)
+    exact = solve_exact(weights_x, weights_y, ot.dist(x, y)).value
+    gaps = []
+    for epsilon in (0.2, 0.05, 0.02):
+        result = sparse_sinkhorn(x, y, k=50, epsilon=epsilon, tol=1e-6, max_iter=100000)
+        assert result.converged
+        gaps.append(result.cost - exact)
+    # the entropic plan costs more than the exact one, and less so as ε → 0
+    assert gaps[0] > gaps[1] > gaps[2] > -1e-5
+    assert gaps[2] < 0.03 * exact, (gaps, exact)
+
+
+def test_an_infeasible_support_is_caught(rng):
+    # two tight clusters of 30 and 10 points against 10 and 30: with k = 1 and no extra
+    # edges the big cluster cannot send its mass anywhere but to the small one
+    x = np.concatenate([rng.normal(0, 0.01, (30, 3)), rng.normal(0, 0.01, (10, 3)) + 5.0])
+    y = np.concatenate([rng.normal(0, 0.01, (10, 3)), rng.normal(0, 0.01, (30, 3)) + 5.0])
+    support = knn_support(x, y, k=1, make_feasible=False)
+    uniform = np.full(40, 1 / 40)
+    assert support_is_feasible(support, uniform, uniform) is False
+    with pytest.raises(InfeasibleSupportError, match="no plan on the"):
+        sparse_sinkhorn(x, y, k=1, make_feasible=False)
+    augmented = knn_support(x, y, k=1)
+    assert augmented.added_edges > 0 and support_is_feasible(augmented, uniform, uniform)
+    assert sparse_sinkhorn(x, y, k=1, tol=1e-5, max_iter=100000).converged
+
+
+def test_non_convergence_warns_with_figures(rng):
+    x, y = _helix(rng, 200)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = sparse_sinkhorn(x, y, tol=1e-9, max_iter=20)
+    assert not result.converged
+    messages = [str(w.message) for w in caught if w.category is SinkhornNotConvergedWarning]
+    assert messages and "marginal error" in messages[0] and "after 20 iterations" in messages[0]
+
+
+def test_deterministic(rng):
+    x, y = _helix(rng, 150)
+    first, second = sparse_sinkhorn(x, y), sparse_sinkhorn(x, y)
+    assert first.plan.data.tobytes() == second.plan.data.tobytes()
+    assert first.iterations == second.iterations
+
+
+def test_support_is_the_union_of_both_knn_graphs(rng):
+    x, y = rng.normal(size=(60, 3)), rng.normal(size=(80, 3))
+    support = knn_support(x, y, k=3, make_feasible=False)
+    edges = set(zip(support.rows.tolist(), support.columns.tolist(), strict=True))
+    from scipy.spatial import cKDTree
+
+    _, forward = cKDTree(y).query(x, k=3)
+    _, backward = cKDTree(x).query(y, k=3)
+    expected = {(i, int(j)) for i in range(60) for j in forward[i]}
+    expected |= {(int(i), j) for j in range(80) for i in backward[j]}
+    assert edges == expected
+    np.testing.assert_allclose(
+        support.costs, np.sum((x[support.rows] - y[support.columns]) ** 2, axis=1)
+    )
+
+
+def test_bad_input(rng):
+    with pytest.raises(ValueError, match="x: expected a non-empty"):
+        sparse_sinkhorn(np.zeros((0, 3)), np.zeros((4, 3)))
+    with pytest.raises(ValueError, match="epsilon: expected > 0"):
+        sparse_sinkhorn(rng.normal(size=(5, 3)), rng.normal(size=(5, 3)), epsilon=-1.0)
+    with pytest.raises(ValueError, match="a: weights must be non-negative"):
+        sparse_sinkhorn(
+            rng.normal(size=(3, 3)), rng.normal(size=(3, 3)), a=np.array([0.5, 0.6, -0.1])
+        )
