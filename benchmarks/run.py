@@ -97,8 +97,7 @@ for _size in (50, 200):
             f"SIZE = {_size}\nSOLVER = {_solver!r}\n" + _EXACT
         )
 
-CASES["sparse_sinkhorn 10k helix vs resampling, k = 15, tol 1e-3 (iterations in results)"] = """
-import json
+CASES["sparse_sinkhorn 10k helix vs resampling, k = 15, tol 1e-3"] = """
 import numpy as np
 from otmorph.transport import sparse_sinkhorn
 rng = np.random.default_rng(0)
@@ -107,9 +106,7 @@ helix = np.column_stack([np.cos(t), np.sin(t), t / 5])
 x = helix + rng.normal(0, 0.05, (10000, 3))
 y = helix[rng.permutation(10000)] + rng.normal(0, 0.05, (10000, 3))
 # timed
-result = sparse_sinkhorn(x, y)
-print(json.dumps({"iterations": result.iterations, "marginal_error": result.marginal_error}),
-      file=sys.stderr)
+sparse_sinkhorn(x, y)
 """
 
 TOMATO_CASES: dict[str, str] = {
