@@ -79,5 +79,5 @@ def test_divergent_result_is_rejected_with_figures(model):
 
 
 def test_bad_input():
-    with pytest.raises(ValueError, match=r"source: expected \(n ≥ 3, 3\)"):
+    with pytest.raises(ValueError, match=r"source: expected a non-empty \(n ≥ 3, 3\)"):
         align_pair(np.zeros((2, 3)), np.zeros((10, 3)))

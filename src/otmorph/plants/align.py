@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from otmorph.arrays import checked_points
 from otmorph.errors import NumericalWarning
 from otmorph.plants.axes import up_index
 
@@ -122,7 +123,8 @@ def align_pair(
     """
     import open3d as o3d
 
-    source, target = _checked(source, "source"), _checked(target, "target")
+    source = checked_points(source, "source", minimum=3)
+    target = checked_points(target, "target", minimum=3)
     if start_angles < 1:
         raise ValueError(f"start_angles: expected ≥ 1, received {start_angles}")
     diagonal = float(np.linalg.norm(target.max(axis=0) - target.min(axis=0)))
@@ -174,13 +176,6 @@ def align_pair(
         )
         return AlignmentResult(anchor_only, fitness, rmse, False, 0.0)
     return AlignmentResult(transform, fitness, rmse, True, angle)
-
-
-def _checked(points, name) -> np.ndarray:
-    points = np.asarray(points, dtype=np.float64)
-    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 3:
-        raise ValueError(f"{name}: expected (n ≥ 3, 3) points, received shape {points.shape}")
-    return points
 
 
 def _subsample(points, count, rng) -> np.ndarray:

@@ -29,6 +29,7 @@ from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
 from scipy.spatial import cKDTree
 
+from otmorph.arrays import checked_points
 from otmorph.plants.axes import up_index
 from otmorph.plants.voxels import voxel_centroids
 
@@ -116,7 +117,7 @@ def hierarchy_from_labels(
         The segment with the lowest point, an empty virtual root, or the
         segment of the given input label.
     """
-    points = _checked_points(points)
+    points = checked_points(points, "points", minimum=2)
     labels = np.asarray(labels)
     if labels.shape != (len(points),):
         raise ValueError(f"labels: expected shape ({len(points)},), received {labels.shape}")
@@ -206,7 +207,7 @@ def segment_thin_structures(
         Segments holding fewer than this share of the points are merged into
         their parent (smallest first); 0 keeps every segment.
     """
-    points = _checked_points(points)
+    points = checked_points(points, "points", minimum=2)
     if k < 1:
         raise ValueError(f"k: expected ≥ 1, received {k}")
     if bifurcation_unit not in ("height", "units"):
@@ -372,10 +373,3 @@ def _connected_knn_graph(points: np.ndarray, k: int) -> tuple[csr_matrix, int]:
 def _gap(first: cKDTree, second: cKDTree) -> float:
     distances, _ = second.query(first.data)
     return float(distances.min())
-
-
-def _checked_points(points) -> np.ndarray:
-    points = np.asarray(points, dtype=np.float64)
-    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2:
-        raise ValueError(f"points: expected (n ≥ 2, 3) coordinates, received shape {points.shape}")
-    return points

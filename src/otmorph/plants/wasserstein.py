@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import ot
 
+from otmorph.arrays import checked_points
 from otmorph.plants.voxels import cell_keys, voxel_centroids
 
 DEFAULT_MAX_POINTS = 400
@@ -59,7 +60,7 @@ def wasserstein2(
         Largest support solved exactly; larger sets are quantised to at most
         this many cells each.
     """
-    first, second = _checked(first, "first"), _checked(second, "second")
+    first, second = checked_points(first, "first"), checked_points(second, "second")
     if max_points < 1:
         raise ValueError(f"max_points: expected ≥ 1, received {max_points}")
     if len(first) <= max_points and len(second) <= max_points:
@@ -103,12 +104,3 @@ def _exact(first, first_mass, second, second_mass) -> float:
     cost = ot.dist(first, second, metric="sqeuclidean")
     value = ot.emd2(first_mass, second_mass, cost, numItermax=10_000_000)
     return float(np.sqrt(max(value, 0.0)))
-
-
-def _checked(points, name) -> np.ndarray:
-    points = np.asarray(points, dtype=np.float64)
-    if points.ndim != 2 or len(points) == 0 or points.shape[1] != 3:
-        raise ValueError(f"{name}: expected a non-empty (n, 3) array, received {points.shape}")
-    if not np.isfinite(points).all():
-        raise ValueError(f"{name}: coordinates must be finite")
-    return points

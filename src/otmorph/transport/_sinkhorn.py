@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import sparse
 
+from otmorph.arrays import checked_points
 from otmorph.errors import NumericalWarning
 from otmorph.transport._support import Support, knn_support, support_is_feasible
 from otmorph.transport._weights import check_weights
@@ -127,7 +128,8 @@ def sparse_sinkhorn(
     SinkhornNotConvergedWarning
         When ``max_iter`` is reached above ``tol``.
     """
-    x, y = _points(x, "x"), _points(y, "y")
+    x = checked_points(x, "x", dimensions=None)
+    y = checked_points(y, "y", dimensions=None)
     if x.shape[1] != y.shape[1]:
         raise ValueError(f"y: expected {x.shape[1]} columns like x, received {y.shape[1]}")
     n, m = len(x), len(y)
@@ -287,12 +289,3 @@ def _segment_logsumexp(values: np.ndarray, starts: np.ndarray) -> np.ndarray:
     lengths = np.diff(np.append(starts, len(values)))
     sums = np.add.reduceat(np.exp(values - np.repeat(maxima, lengths)), starts)
     return maxima + np.log(sums)
-
-
-def _points(points, name) -> np.ndarray:
-    points = np.asarray(points, dtype=np.float64)
-    if points.ndim != 2 or len(points) == 0:
-        raise ValueError(f"{name}: expected a non-empty (n, d) array, received {points.shape}")
-    if not np.isfinite(points).all():
-        raise ValueError(f"{name}: coordinates must be finite")
-    return points
