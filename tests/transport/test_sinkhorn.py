@@ -111,3 +111,18 @@ def test_bad_input(rng):
         sparse_sinkhorn(
             rng.normal(size=(3, 3)), rng.normal(size=(3, 3)), a=np.array([0.5, 0.6, -0.1])
         )
+
+
+def test_non_uniform_masses_keep_the_input_order(rng):
+    x, y = _helix(rng, 200)
+    a = rng.random(200) + 0.5
+    b = rng.random(200) + 0.5
+    a, b = a / a.sum(), b / b.sum()
+    result = sparse_sinkhorn(x, y, a=a, b=b, tol=1e-7, max_iter=100000)
+    assert result.converged
+    np.testing.assert_allclose(np.asarray(result.plan.sum(axis=1)).ravel(), a, atol=1e-7)
+    np.testing.assert_allclose(np.asarray(result.plan.sum(axis=0)).ravel(), b, atol=1e-7)
+    # the plan is on pairs that are near in the input order's coordinates
+    coo = result.plan.tocoo()
+    heavy = coo.data > 0.5 * coo.data.max()
+    assert np.linalg.norm(x[coo.row[heavy]] - y[coo.col[heavy]], axis=1).max() < 0.5

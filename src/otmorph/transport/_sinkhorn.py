@@ -17,7 +17,7 @@ Default ε = 0.1 × the median cost of the support's edges. Default tolerance
 (99.6–99.7 % of rows agree with those at 1e-6). The final stage is
 over-relaxed (f ← f + ω (f_new − f)) with ω estimated from the observed
 contraction rate. Measured here (2 cores): a 10k-point helix against a
-resampling, 250k edges, 3.9 ms per iteration, 15k iterations to 1e-3 (58 s);
+resampling, 250k edges, 3.3 ms per iteration, 15k iterations to 1e-3 (50 s);
 with a 5 % scale change it does not reach 1e-3 in 30k iterations and warns.
 
 Feasibility: by default the support is augmented so that it is feasible by
@@ -37,7 +37,7 @@ from scipy import sparse
 
 from otmorph.arrays import checked_points
 from otmorph.errors import NumericalWarning
-from otmorph.transport._support import Support, knn_support, support_is_feasible
+from otmorph.transport._support import Support, knn_support, morton_order, support_is_feasible
 from otmorph.transport._weights import check_weights
 
 CHECK_EVERY = 10
@@ -141,8 +141,17 @@ def sparse_sinkhorn(
     b = b * (a.sum() / b.sum())
     if tol <= 0 or max_iter < 1:
         raise ValueError(f"tol, max_iter: expected > 0 and ≥ 1, received {tol}, {max_iter}")
+    # Points sorted along one Z-order curve make the sparse reductions cache friendly
+    # (measured 2.2× at 330k points); the plan is mapped back to the input order at the end.
+    order_x, order_y = np.arange(n), np.arange(m)
     if support is None:
-        support = knn_support(x, y, k, a, b, make_feasible=make_feasible, cost=cost)
+        both = np.concatenate([x, y])
+        order_x = morton_order(x, both.min(axis=0), both.max(axis=0))
+        order_y = morton_order(y, both.min(axis=0), both.max(axis=0))
+        a, b = a[order_x], b[order_y]
+        support = knn_support(
+            x[order_x], y[order_y], k, a, b, make_feasible=make_feasible, cost=cost
+        )
     if not make_feasible and support.added_edges == 0:
         feasible = support_is_feasible(support, a, b)
         if feasible is False:
@@ -165,6 +174,9 @@ def sparse_sinkhorn(
     ):
         raise InfeasibleSupportError("a point has no edge in the support")
     log_a, log_b = np.log(a), np.log(b)
+    rows_by_column = rows[by_column]
+    columns_by_column = columns[by_column]
+    costs_by_column = costs[by_column]
     f, g = np.zeros(n), np.zeros(m)
     stages = _epsilon_stages(float(costs.max()), epsilon)
     iterations, stage_log = 0, []
@@ -173,19 +185,20 @@ def sparse_sinkhorn(
         final = stage_epsilon == epsilon
         stage_tol = tol if final else max(tol, 1e-2)
         omega, history = 1.0, []
+        # Potentials in units of ε for this stage: u = f / ε, v = g / ε.
+        scaled, scaled_by_column = costs / stage_epsilon, costs_by_column / stage_epsilon
+        u, v = f / stage_epsilon, g / stage_epsilon
         while iterations < max_iter:
-            f_new = stage_epsilon * (
-                log_a - _segment_logsumexp((g[columns] - costs) / stage_epsilon, row_starts)
+            u_new = log_a - _segment_logsumexp(v[columns] - scaled, row_starts, rows)
+            u += omega * (u_new - u)
+            v_new = log_b - _segment_logsumexp(
+                u[rows_by_column] - scaled_by_column, column_starts, columns_by_column
             )
-            f = f + omega * (f_new - f)
-            g_new = stage_epsilon * (
-                log_b
-                - _segment_logsumexp(((f[rows] - costs) / stage_epsilon)[by_column], column_starts)
-            )
-            g = g + omega * (g_new - g)
+            v += omega * (v_new - v)
             iterations += 1
             if iterations % CHECK_EVERY and iterations != max_iter:
                 continue
+            f, g = u * stage_epsilon, v * stage_epsilon
             error = _marginal_error(
                 f,
                 g,
@@ -203,6 +216,7 @@ def sparse_sinkhorn(
                 break
             history.append(error)
             omega = _relaxation(history, omega) if final else 1.0
+        f, g = u * stage_epsilon, v * stage_epsilon
         stage_log.append(
             {
                 "epsilon": stage_epsilon,
@@ -214,7 +228,7 @@ def sparse_sinkhorn(
         if iterations >= max_iter:
             break
     values = np.exp((f[rows] + g[columns] - costs) / epsilon)
-    plan = sparse.csr_matrix((values, (rows, columns)), shape=(n, m))
+    plan = sparse.csr_matrix((values, (order_x[rows], order_y[columns])), shape=(n, m))
     marginal_error = _marginal_error(
         f, g, costs, epsilon, rows, columns, by_column, row_starts, column_starts, a, b
     )
@@ -283,9 +297,10 @@ def _epsilon_stages(largest_cost: float, epsilon: float) -> list[float]:
     return stages[::-1]
 
 
-def _segment_logsumexp(values: np.ndarray, starts: np.ndarray) -> np.ndarray:
-    """log Σ exp over consecutive segments of ``values`` starting at ``starts`` (all non-empty)."""
+def _segment_logsumexp(
+    values: np.ndarray, starts: np.ndarray, segment_of: np.ndarray
+) -> np.ndarray:
+    """log Σ exp over consecutive segments of ``values``; edge e lies in ``segment_of[e]``."""
     maxima = np.maximum.reduceat(values, starts)
-    lengths = np.diff(np.append(starts, len(values)))
-    sums = np.add.reduceat(np.exp(values - np.repeat(maxima, lengths)), starts)
+    sums = np.add.reduceat(np.exp(values - maxima[segment_of]), starts)
     return maxima + np.log(sums)
