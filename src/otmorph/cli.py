@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from otmorph import __version__
 from otmorph.errors import OtmorphError
 from otmorph.io.scans import LABEL_MODES
+from otmorph.plants.axes import UP_AXES
 from otmorph.stages.logs import run_logged
 from otmorph.synthetic.paints import PAINT_MODELS, PAINT_PRESETS
 from otmorph.synthetic.plants import LABEL_MODES as SYNTHETIC_LABEL_MODES
@@ -212,7 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     command.add_argument("summaries", nargs="+", help="scan summaries in time order")
     command.add_argument("--times", type=float, nargs="+", required=True)
-    command.add_argument("--up-axis", choices=("x", "y", "z"), default="z")
+    command.add_argument("--up-axis", choices=UP_AXES, default="z")
     command.add_argument("--labels", choices=LABEL_MODES, default="none")
     command.add_argument("--output", required=True)
     command.set_defaults(stage=_ingest_sequence)
@@ -227,7 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
         "align", help="align ingested scans of a sequence into the first one's frame (ICP)"
     )
     command.add_argument("scans", nargs="+", help="ingested scan .npz files in time order")
-    command.add_argument("--up-axis", choices=("x", "y", "z"), default="z")
+    command.add_argument("--up-axis", choices=UP_AXES, default="z")
     command.add_argument("--method", choices=("icp", "none"), default="icp")
     command.add_argument("--seed", type=int, default=0)
     command.add_argument("--output-arrays", required=True, help="aligned .npz to write")
@@ -238,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("aligned", help="aligned.npz of the sequence")
     command.add_argument("--index", type=int, required=True)
     command.add_argument("--labels", choices=LABEL_MODES, default="none")
-    command.add_argument("--up-axis", choices=("x", "y", "z"), default="z")
+    command.add_argument("--up-axis", choices=UP_AXES, default="z")
     command.add_argument("--k", type=int, default=15)
     command.add_argument("--bifurcation-length", type=float, default=0.15)
     command.add_argument("--bifurcation-unit", choices=("height", "units"), default="height")
@@ -258,7 +259,7 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("target", help="segment .npz of scan i + 1")
     command.add_argument("--index", type=int, required=True, help="i")
     command.add_argument("--labels", choices=LABEL_MODES, default="none")
-    command.add_argument("--up-axis", choices=("x", "y", "z"), default="z")
+    command.add_argument("--up-axis", choices=UP_AXES, default="z")
     command.add_argument("--consistent-labels", action="store_true")
     command.add_argument("--growth-points", type=int, default=30)
     command.add_argument("--decay", choices=("fall", "fade"), default="fall")

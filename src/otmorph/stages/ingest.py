@@ -11,9 +11,8 @@ from otmorph.errors import InputFileError
 from otmorph.io.artifacts import read_json, write_json, write_npz
 from otmorph.io.paints import read_paint_directory
 from otmorph.io.scans import load_scan
+from otmorph.plants.axes import UP_AXES
 from otmorph.stages.logs import Progress, stage_logger
-
-UP_AXES = ("x", "y", "z")
 
 
 def ingest_scan(

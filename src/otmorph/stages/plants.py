@@ -14,7 +14,7 @@ from otmorph.io.images import write_png
 from otmorph.io.segmentation import segmentation_arrays, segmentation_from_arrays
 from otmorph.plants.align import align_pair, apply_transform
 from otmorph.plants.axes import up_index
-from otmorph.plants.match import match_segments
+from otmorph.plants.match import MATCH_KINDS, match_segments
 from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
 from otmorph.plants.virtual import decay_target, growth_source
 from otmorph.render.segmentation_figure import segmentation_figure
@@ -244,7 +244,7 @@ def match_pair(
                 "from": f"lost points, {settings['decay']}",
             }
         records.append(record)
-    counts = {kind: sum(m.kind == kind for m in matches) for kind in ("matched", "growth", "decay")}
+    counts = {kind: sum(m.kind == kind for m in matches) for kind in MATCH_KINDS}
     write_npz(output_arrays, virtual)
     write_json(
         output_summary,
