@@ -152,7 +152,7 @@ def sparse_sinkhorn(
         support = knn_support(
             x[order_x], y[order_y], k, a, b, make_feasible=make_feasible, cost=cost
         )
-    if not make_feasible and support.added_edges == 0:
+    if support.added_edges == 0:  # not feasible by construction (also a caller's support)
         feasible = support_is_feasible(support, a, b)
         if feasible is False:
             raise InfeasibleSupportError(
