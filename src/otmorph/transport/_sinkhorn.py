@@ -7,18 +7,23 @@ sparse log-sum-exp reductions,
     f_i = ε log a_i − ε log Σ_j∈N(i) exp((g_j − C_ij) / ε)
     g_j = ε log b_j − ε log Σ_i∈N(j) exp((f_i − C_ij) / ε),
 
-which never underflow however small ε is. ε-scaling starts at a large ε
+which never underflow however small ε is. Between these exact updates the
+iterations run on scalings u, v with the Gibbs kernel K = exp((f ⊕ g − C) / ε)
+fixed on the support (two sparse matrix–vector products per iteration, 5.8×
+cheaper than the log-sum-exp form at 10k points); the potentials absorb the
+scalings whenever these leave [1e-30, 1e30] (absorption, Schmitzer 2019). ε-scaling starts at a large ε
 (fast, blurry) and halves it down to the target, warm-starting each stage
 from the last. Convergence is on the marginal L1 error ‖T 1 − a‖₁ (the
 columns are exact after each g update).
 
 Default ε = 0.1 × the median cost of the support's edges. Default tolerance
 1e-3: the row maxima that :func:`round_plan` uses stop changing there
-(99.6–99.7 % of rows agree with those at 1e-6). The final stage is
-over-relaxed (f ← f + ω (f_new − f)) with ω estimated from the observed
+(99.6–99.7 % of rows agree with those at 1e-6). Every stage is
+over-relaxed (u ← u^(1−ω) (a / K v)^ω) with ω estimated from the observed
 contraction rate. Measured here (2 cores): a 10k-point helix against a
-resampling, 250k edges, 3.3 ms per iteration, 15k iterations to 1e-3 (50 s);
-with a 5 % scale change it does not reach 1e-3 in 30k iterations and warns.
+resampling, 250k edges, 0.64 ms per iteration, 9.1k iterations to 1e-3
+(5.9 s; the log-domain form took 3.3 ms per iteration and 15.5k iterations);
+at 30k points 26k iterations (45 s).
 
 Feasibility: by default the support is augmented so that it is feasible by
 construction (see :mod:`otmorph.transport._support`). With
@@ -41,7 +46,7 @@ from otmorph.transport._support import Support, knn_support, morton_order, suppo
 from otmorph.transport._weights import check_weights
 
 CHECK_EVERY = 10
-MAX_RELAXATION = 1.9
+MAX_RELAXATION = 1.99
 
 
 class SinkhornNotConvergedWarning(NumericalWarning):
@@ -174,49 +179,51 @@ def sparse_sinkhorn(
     ):
         raise InfeasibleSupportError("a point has no edge in the support")
     log_a, log_b = np.log(a), np.log(b)
-    rows_by_column = rows[by_column]
-    columns_by_column = columns[by_column]
-    costs_by_column = costs[by_column]
     f, g = np.zeros(n), np.zeros(m)
     stages = _epsilon_stages(float(costs.max()), epsilon)
-    iterations, stage_log = 0, []
+    iterations, absorptions, stage_log = 0, 0, []
     error = np.inf
     for stage_epsilon in stages:
         final = stage_epsilon == epsilon
         stage_tol = tol if final else max(tol, 1e-2)
         omega, history = 1.0, []
-        # Potentials in units of ε for this stage: u = f / ε, v = g / ε.
-        scaled, scaled_by_column = costs / stage_epsilon, costs_by_column / stage_epsilon
-        u, v = f / stage_epsilon, g / stage_epsilon
+        kernel = _Kernel(costs, rows, columns, by_column, row_starts, column_starts, n, m)
+        f, g = kernel.absorb(f, g, stage_epsilon, log_a, log_b)
+        absorptions += 1
+        u, v = np.ones(n), np.ones(m)
         while iterations < max_iter:
-            u_new = log_a - _segment_logsumexp(v[columns] - scaled, row_starts, rows)
-            u += omega * (u_new - u)
-            v_new = log_b - _segment_logsumexp(
-                u[rows_by_column] - scaled_by_column, column_starts, columns_by_column
-            )
-            v += omega * (v_new - v)
             iterations += 1
+            u_next = _scaling_update(u, a, kernel.matrix @ v, omega)
+            v_next = None
+            if u_next is not None:
+                v_next = _scaling_update(v, b, kernel.transpose @ u_next, omega)
+            if v_next is None or _too_large(u_next) or _too_large(v_next):
+                # Scalings left the safe range (or K v has a zero): move them into the
+                # potentials and restart from u = v = 1 with an exact log-domain update.
+                if v_next is not None:
+                    u, v = u_next, v_next
+                f, g = kernel.absorb(
+                    f + stage_epsilon * np.log(u),
+                    g + stage_epsilon * np.log(v),
+                    stage_epsilon,
+                    log_a,
+                    log_b,
+                )
+                absorptions += 1
+                u, v = np.ones(n), np.ones(m)
+            else:
+                u, v = u_next, v_next
             if iterations % CHECK_EVERY and iterations != max_iter:
                 continue
-            f, g = u * stage_epsilon, v * stage_epsilon
-            error = _marginal_error(
-                f,
-                g,
-                costs,
-                stage_epsilon,
-                rows,
-                columns,
-                by_column,
-                row_starts,
-                column_starts,
-                a,
-                b,
+            error = float(
+                np.abs(u * (kernel.matrix @ v) - a).sum()
+                + np.abs(v * (kernel.transpose @ u) - b).sum()
             )
             if error <= stage_tol:
                 break
             history.append(error)
-            omega = _relaxation(history, omega) if final else 1.0
-        f, g = u * stage_epsilon, v * stage_epsilon
+            omega = _relaxation(history, omega)
+        f, g = f + stage_epsilon * np.log(u), g + stage_epsilon * np.log(v)
         stage_log.append(
             {
                 "epsilon": stage_epsilon,
@@ -238,6 +245,7 @@ def sparse_sinkhorn(
         "knn_edges": support.knn_edges,
         "added_edges": support.added_edges,
         "stages": stage_log,
+        "absorptions": absorptions,
         "potential_range": [float(min(f.min(), g.min())), float(max(f.max(), g.max()))],
         "max_edge_cost": float(costs.max()),
     }
@@ -260,6 +268,70 @@ def sparse_sinkhorn(
     )
 
 
+class _Kernel:
+    """The Gibbs kernel K_ij = exp((f_i + g_j − C_ij) / ε) on the support, as two CSR matrices.
+
+    Iterating on scalings u, v with K fixed costs two sparse matrix–vector
+    products per iteration instead of two log-sum-exp reductions (about 10×
+    cheaper); the potentials absorb the scalings whenever these leave a safe
+    range, so a small ε never underflows.
+    """
+
+    def __init__(self, costs, rows, columns, by_column, row_starts, column_starts, n, m):
+        self.costs, self.rows, self.columns, self.by_column = costs, rows, columns, by_column
+        self.row_starts, self.column_starts = row_starts, column_starts
+        self.rows_by_column = rows[by_column]
+        self.columns_by_column = columns[by_column]
+        row_pointer = np.append(row_starts, len(rows)).astype(np.int64)
+        column_pointer = np.append(column_starts, len(rows)).astype(np.int64)
+        self.matrix = sparse.csr_matrix(
+            (np.zeros(len(rows)), columns.astype(np.int64), row_pointer), shape=(n, m)
+        )
+        self.transpose = sparse.csr_matrix(
+            (np.zeros(len(rows)), self.rows_by_column.astype(np.int64), column_pointer),
+            shape=(m, n),
+        )
+
+    def absorb(self, f, g, epsilon, log_a, log_b):
+        """One exact log-domain update of f and g, then K for the new potentials.
+
+        After it every row and column of K has mass, so the scaling updates that
+        follow never divide by zero.
+        """
+        scaled = self.costs / epsilon
+        u = log_a - _segment_logsumexp(
+            g[self.columns] / epsilon - scaled, self.row_starts, self.rows
+        )
+        f = u * epsilon
+        v = log_b - _segment_logsumexp(
+            f[self.rows_by_column] / epsilon - scaled[self.by_column],
+            self.column_starts,
+            self.columns_by_column,
+        )
+        g = v * epsilon
+        values = np.exp((f[self.rows] + g[self.columns] - self.costs) / epsilon)
+        self.matrix.data[:] = values
+        self.transpose.data[:] = values[self.by_column]
+        return f, g
+
+
+SAFE_SCALING = 1e30
+
+
+def _scaling_update(scaling, marginal, product, omega):
+    """u ← u^(1−ω) (a / K v)^ω; ``None`` when K v has a zero (absorb then)."""
+    if not np.all(product > 0):
+        return None
+    updated = marginal / product
+    if omega == 1.0:
+        return updated
+    return scaling * (updated / scaling) ** omega
+
+
+def _too_large(scaling) -> bool:
+    return not (scaling.max() < SAFE_SCALING and scaling.min() > 1.0 / SAFE_SCALING)
+
+
 def _marginal_error(
     f, g, costs, epsilon, rows, columns, by_column, row_starts, column_starts, a, b
 ) -> float:
@@ -273,17 +345,19 @@ def _marginal_error(
 def _relaxation(history: list[float], omega: float) -> float:
     """Over-relaxation factor from the observed contraction of the marginal error.
 
-    At ω = 1 the per-iteration rate θ is estimated over the last 5 checks
-    (50 iterations) once 10 checks exist, and ω = 2 / (1 + sqrt(1 − θ))
-    (capped at 1.9) is used from then on. Over-relaxed iterations are not
+    At ω = 1 the per-iteration rate θ is estimated over the last 10 checks
+    (100 iterations) once 20 checks exist, and ω = 2 / (1 + sqrt(1 − θ))
+    (capped at 1.99) is used for the rest of the ε stage; an earlier estimate
+    misses the slowest modes (10k helix: 12.4k iterations after 50, 9.1k after
+    100, 10.3k after 200). Over-relaxed iterations are not
     monotone, so only an error 1000 times above its minimum (divergence)
     sends ω back to 1 and starts the estimate again.
     """
     if omega > 1.0 and history[-1] > 1000 * min(history):
         history.clear()
         return 1.0
-    if omega == 1.0 and len(history) >= 10:
-        rate = (history[-1] / history[-6]) ** (1.0 / (5 * CHECK_EVERY))
+    if omega == 1.0 and len(history) >= 20:
+        rate = (history[-1] / history[-11]) ** (1.0 / (10 * CHECK_EVERY))
         if 0 < rate < 1:
             return float(min(MAX_RELAXATION, 2.0 / (1.0 + np.sqrt(1.0 - rate))))
     return omega
