@@ -4,20 +4,22 @@ Public API::
 
     solve_exact(a, b, cost, solver="network_simplex")  -> ExactResult
     sparse_sinkhorn(x, y, a=None, b=None, k=15, ...)    -> SinkhornResult
+    sparse_network_simplex(x, y, a=None, b=None, k=15)  -> SparseExactResult
     knn_support(x, y, k=15, ...) / support_is_feasible  -> Support / bool
     round_plan(plan)                                    -> RoundedPairs
 
 Implementations live in private modules and are re-exported here.
 """
 
+from otmorph.transport._cloud_problem import InfeasibleSupportError
 from otmorph.transport._exact import EXACT_SOLVERS, ExactResult, solve_exact
 from otmorph.transport._rounding import RoundedPairs, round_plan
 from otmorph.transport._sinkhorn import (
-    InfeasibleSupportError,
     SinkhornNotConvergedWarning,
     SinkhornResult,
     sparse_sinkhorn,
 )
+from otmorph.transport._sparse_exact import SparseExactResult, sparse_network_simplex
 from otmorph.transport._support import Support, knn_support, support_is_feasible
 from otmorph.transport._weights import check_weights
 
@@ -28,11 +30,13 @@ __all__ = [
     "RoundedPairs",
     "SinkhornNotConvergedWarning",
     "SinkhornResult",
+    "SparseExactResult",
     "Support",
     "check_weights",
     "knn_support",
     "round_plan",
     "solve_exact",
+    "sparse_network_simplex",
     "sparse_sinkhorn",
     "support_is_feasible",
 ]

@@ -11,10 +11,10 @@ which never underflow however small ε is. Between these exact updates the
 iterations run on scalings u, v with the Gibbs kernel K = exp((f ⊕ g − C) / ε)
 fixed on the support (two sparse matrix–vector products per iteration, 5.8×
 cheaper than the log-sum-exp form at 10k points); the potentials absorb the
-scalings whenever these leave [1e-30, 1e30] (absorption, Schmitzer 2019). ε-scaling starts at a large ε
-(fast, blurry) and halves it down to the target, warm-starting each stage
-from the last. Convergence is on the marginal L1 error ‖T 1 − a‖₁ (the
-columns are exact after each g update).
+scalings whenever these leave [1e-30, 1e30] (absorption, Schmitzer 2019).
+ε-scaling starts at a large ε (fast, blurry) and halves it down to the
+target, warm-starting each stage from the last. Convergence is on the
+marginal L1 error ‖T 1 − a‖₁ + ‖Tᵀ 1 − b‖₁, checked every 10 iterations.
 
 Default ε = 0.1 × the median cost of the support's edges. Default tolerance
 1e-3: the row maxima that :func:`round_plan` uses stop changing there
@@ -40,10 +40,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import sparse
 
-from otmorph.arrays import checked_points
 from otmorph.errors import NumericalWarning
-from otmorph.transport._support import Support, knn_support, morton_order, support_is_feasible
-from otmorph.transport._weights import check_weights
+from otmorph.transport._cloud_problem import cloud_problem
+from otmorph.transport._support import Support
 
 CHECK_EVERY = 10
 MAX_RELAXATION = 1.99
@@ -51,10 +50,6 @@ MAX_RELAXATION = 1.99
 
 class SinkhornNotConvergedWarning(NumericalWarning):
     """Sinkhorn stopped at ``max_iter`` above its tolerance; the message gives the figures."""
-
-
-class InfeasibleSupportError(ValueError):
-    """No plan on the given support can meet both marginals."""
 
 
 @dataclass(frozen=True)
@@ -133,37 +128,17 @@ def sparse_sinkhorn(
     SinkhornNotConvergedWarning
         When ``max_iter`` is reached above ``tol``.
     """
-    x = checked_points(x, "x", dimensions=None)
-    y = checked_points(y, "y", dimensions=None)
-    if x.shape[1] != y.shape[1]:
-        raise ValueError(f"y: expected {x.shape[1]} columns like x, received {y.shape[1]}")
-    n, m = len(x), len(y)
-    a = np.full(n, 1.0 / n) if a is None else a
-    b = np.full(m, 1.0 / m) if b is None else b
-    a, b = check_weights(a, b)
-    if (a == 0).any() or (b == 0).any():
-        raise ValueError("a, b: every point needs a positive mass on the sparse support")
-    b = b * (a.sum() / b.sum())
     if tol <= 0 or max_iter < 1:
         raise ValueError(f"tol, max_iter: expected > 0 and ≥ 1, received {tol}, {max_iter}")
-    # Points sorted along one Z-order curve make the sparse reductions cache friendly
-    # (measured 2.2× at 330k points); the plan is mapped back to the input order at the end.
-    order_x, order_y = np.arange(n), np.arange(m)
-    if support is None:
-        both = np.concatenate([x, y])
-        order_x = morton_order(x, both.min(axis=0), both.max(axis=0))
-        order_y = morton_order(y, both.min(axis=0), both.max(axis=0))
-        a, b = a[order_x], b[order_y]
-        support = knn_support(
-            x[order_x], y[order_y], k, a, b, make_feasible=make_feasible, cost=cost
-        )
-    if support.added_edges == 0:  # not feasible by construction (also a caller's support)
-        feasible = support_is_feasible(support, a, b)
-        if feasible is False:
-            raise InfeasibleSupportError(
-                f"no plan on the {len(support.rows)}-edge kNN support (k = {k}) meets both "
-                f"marginals ({n} × {m} points); use make_feasible=True or a larger k"
-            )
+    problem = cloud_problem(x, y, a, b, k, make_feasible, cost, support)
+    support, a, b, order_x, order_y = (
+        problem.support,
+        problem.a,
+        problem.b,
+        problem.order_x,
+        problem.order_y,
+    )
+    n, m = support.shape
     costs = support.costs
     if epsilon is None:
         positive = costs[costs > 0]
@@ -174,10 +149,6 @@ def sparse_sinkhorn(
     by_column = np.lexsort((rows, columns))
     row_starts = np.searchsorted(rows, np.arange(n))
     column_starts = np.searchsorted(columns[by_column], np.arange(m))
-    if np.any(np.diff(np.append(row_starts, len(rows))) == 0) or np.any(
-        np.diff(np.append(column_starts, len(rows))) == 0
-    ):
-        raise InfeasibleSupportError("a point has no edge in the support")
     log_a, log_b = np.log(a), np.log(b)
     f, g = np.zeros(n), np.zeros(m)
     stages = _epsilon_stages(float(costs.max()), epsilon)

@@ -81,18 +81,18 @@ def knn_support(
     if cost not in ("sqeuclidean", "euclidean"):
         raise ValueError(f"cost: expected 'sqeuclidean' or 'euclidean', received {cost!r}")
     k_q, k_p = min(k, m), min(k, n)
-    _, to_q = cKDTree(y).query(x, k=k_q)
-    _, to_p = cKDTree(x).query(y, k=k_p)
+    _, to_q = cKDTree(y).query(x, k=k_q, workers=-1)
+    _, to_p = cKDTree(x).query(y, k=k_p, workers=-1)
     rows = np.concatenate([np.repeat(np.arange(n), k_q), to_p.reshape(-1)])
     columns = np.concatenate([to_q.reshape(-1), np.repeat(np.arange(m), k_p)])
-    keys = np.unique(rows.astype(np.int64) * m + columns)
+    keys = _sorted_unique(rows.astype(np.int64) * m + columns)
     knn_edges = len(keys)
     added = 0
     if make_feasible:
         a = np.full(n, 1.0 / n) if a is None else a
         b = np.full(m, 1.0 / m) if b is None else b
         extra_rows, extra_columns = _morton_north_west_corner(x, y, a, b)
-        all_keys = np.unique(np.concatenate([keys, extra_rows * m + extra_columns]))
+        all_keys = _sorted_unique(np.concatenate([keys, extra_rows * m + extra_columns]))
         added = len(all_keys) - knn_edges
         keys = all_keys
     rows, columns = keys // m, keys % m
@@ -124,11 +124,19 @@ def _morton_north_west_corner(x, y, a, b):
     cumulative_p = np.cumsum(a[order_p]) / a.sum()
     cumulative_q = np.cumsum(b[order_q]) / b.sum()
     # Merging the two cumulative sums gives the staircase: each breakpoint is one edge.
-    breaks = np.unique(np.concatenate([cumulative_p[:-1], cumulative_q[:-1]]))
+    breaks = _sorted_unique(np.concatenate([cumulative_p[:-1], cumulative_q[:-1]]))
     positions = np.concatenate([[0.0], breaks])
     i = np.minimum(np.searchsorted(cumulative_p, positions, side="right"), len(x) - 1)
     j = np.minimum(np.searchsorted(cumulative_q, positions, side="right"), len(y) - 1)
     return order_p[i].astype(np.int64), order_q[j].astype(np.int64)
+
+
+def _sorted_unique(values: np.ndarray) -> np.ndarray:
+    """``np.unique`` by sorting (numpy 2.4's hash-based unique took 2.6 of 3.9 s at 100k)."""
+    values = np.sort(values)
+    keep = np.ones(len(values), dtype=bool)
+    keep[1:] = values[1:] != values[:-1]
+    return values[keep]
 
 
 def support_is_feasible(support: Support, a: np.ndarray, b: np.ndarray) -> bool | None:

@@ -1,0 +1,89 @@
+"""Set-up shared by the point-cloud solvers: checked inputs, Z-order, a support known feasible."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from otmorph.arrays import checked_points
+from otmorph.transport._support import Support, knn_support, morton_order, support_is_feasible
+from otmorph.transport._weights import check_weights
+
+
+class InfeasibleSupportError(ValueError):
+    """No plan on the given support can meet both marginals."""
+
+
+@dataclass(frozen=True)
+class CloudProblem:
+    """A transport problem between two clouds on a sparse support, in Z-order.
+
+    Attributes
+    ----------
+    support : Support
+        Edges between the *sorted* points.
+    a, b : (n,), (m,) float64
+        Masses of the sorted points; b rescaled to a's total.
+    order_x, order_y : (n,), (m,) int64
+        Sorted position → input index (identity for a caller's support).
+    """
+
+    support: Support
+    a: np.ndarray
+    b: np.ndarray
+    order_x: np.ndarray
+    order_y: np.ndarray
+
+
+def cloud_problem(x, y, a, b, k, make_feasible, cost, support=None) -> CloudProblem:
+    """Check the inputs and build (or check) the support; see :func:`sparse_sinkhorn`.
+
+    Raises
+    ------
+    ValueError
+        Bad points or masses.
+    InfeasibleSupportError
+        A support that is not feasible by construction and fails the max-flow check,
+        or a point without an edge.
+    """
+    x = checked_points(x, "x", dimensions=None)
+    y = checked_points(y, "y", dimensions=None)
+    if x.shape[1] != y.shape[1]:
+        raise ValueError(f"y: expected {x.shape[1]} columns like x, received {y.shape[1]}")
+    n, m = len(x), len(y)
+    a = np.full(n, 1.0 / n) if a is None else a
+    b = np.full(m, 1.0 / m) if b is None else b
+    a, b = check_weights(a, b)
+    if (a == 0).any() or (b == 0).any():
+        raise ValueError("a, b: every point needs a positive mass on the sparse support")
+    b = b * (a.sum() / b.sum())
+    # Points sorted along one Z-order curve make the sparse reductions cache friendly
+    # (measured 2.2× at 330k points); solvers map the plan back to the input order.
+    order_x, order_y = np.arange(n), np.arange(m)
+    if support is None:
+        both = np.concatenate([x, y])
+        order_x = morton_order(x, both.min(axis=0), both.max(axis=0))
+        order_y = morton_order(y, both.min(axis=0), both.max(axis=0))
+        a, b = a[order_x], b[order_y]
+        support = knn_support(
+            x[order_x], y[order_y], k, a, b, make_feasible=make_feasible, cost=cost
+        )
+    elif support.shape != (n, m):
+        raise ValueError(f"support: expected shape ({n}, {m}), received {support.shape}")
+    if support.added_edges == 0:  # not feasible by construction (also a caller's support)
+        if support_is_feasible(support, a, b) is False:
+            raise InfeasibleSupportError(
+                f"no plan on the {len(support.rows)}-edge kNN support (k = {k}) meets both "
+                f"marginals ({n} × {m} points); use make_feasible=True or a larger k"
+            )
+    has_edge_p = np.zeros(n, dtype=bool)
+    has_edge_q = np.zeros(m, dtype=bool)
+    has_edge_p[support.rows] = True
+    has_edge_q[support.columns] = True
+    if not (has_edge_p.all() and has_edge_q.all()):
+        raise InfeasibleSupportError(
+            f"{int((~has_edge_p).sum())} points of P and {int((~has_edge_q).sum())} of Q "
+            "have no edge in the support"
+        )
+    return CloudProblem(support, a, b, order_x, order_y)
