@@ -88,11 +88,12 @@ def sparse_sinkhorn(
     b: np.ndarray | None = None,
     k: int = 15,
     epsilon: float | None = None,
-    tol: float = 1e-4,
-    max_iter: int = 20000,
+    tol: float = 1e-3,
+    max_iter: int = 50000,
     make_feasible: bool = True,
     cost: str = "sqeuclidean",
     support: Support | None = None,
+    epsilon_factor: float = 0.1,
 ) -> SinkhornResult:
     """Entropic OT between two point clouds on the kNN support.
 
@@ -107,7 +108,8 @@ def sparse_sinkhorn(
     k : int
         Neighbours in each direction.
     epsilon : float, optional
-        Regularisation ε in cost units; default 0.1 × median kNN edge cost.
+        Regularisation ε in cost units; default ``epsilon_factor`` × the median
+        cost of the support's edges.
     tol : float
         Marginal L1 error to stop at.
     max_iter : int
@@ -117,6 +119,8 @@ def sparse_sinkhorn(
     cost : {"sqeuclidean", "euclidean"}
     support : Support, optional
         A prebuilt support (then ``k``, ``make_feasible`` and ``cost`` are unused).
+    epsilon_factor : float
+        ε relative to the median edge cost when ``epsilon`` is not given.
 
     Raises
     ------
@@ -142,7 +146,7 @@ def sparse_sinkhorn(
     costs = support.costs
     if epsilon is None:
         positive = costs[costs > 0]
-        epsilon = 0.1 * float(np.median(positive)) if len(positive) else 1.0
+        epsilon = epsilon_factor * float(np.median(positive)) if len(positive) else 1.0
     if not epsilon > 0:
         raise ValueError(f"epsilon: expected > 0, received {epsilon}")
     rows, columns = support.rows, support.columns
@@ -253,13 +257,15 @@ class _Kernel:
         self.row_starts, self.column_starts = row_starts, column_starts
         self.rows_by_column = rows[by_column]
         self.columns_by_column = columns[by_column]
-        row_pointer = np.append(row_starts, len(rows)).astype(np.int64)
-        column_pointer = np.append(column_starts, len(rows)).astype(np.int64)
+        # 32-bit indices where they fit: 12 instead of 16 bytes per edge and product
+        index = np.int32 if len(rows) < 2**31 and max(n, m) < 2**31 else np.int64
+        row_pointer = np.append(row_starts, len(rows)).astype(index)
+        column_pointer = np.append(column_starts, len(rows)).astype(index)
         self.matrix = sparse.csr_matrix(
-            (np.zeros(len(rows)), columns.astype(np.int64), row_pointer), shape=(n, m)
+            (np.zeros(len(rows)), columns.astype(index), row_pointer), shape=(n, m)
         )
         self.transpose = sparse.csr_matrix(
-            (np.zeros(len(rows)), self.rows_by_column.astype(np.int64), column_pointer),
+            (np.zeros(len(rows)), self.rows_by_column.astype(index), column_pointer),
             shape=(m, n),
         )
 
