@@ -97,16 +97,122 @@ for _size in (50, 200):
             f"SIZE = {_size}\nSOLVER = {_solver!r}\n" + _EXACT
         )
 
-CASES["sparse_sinkhorn 10k helix vs resampling, k = 15, tol 1e-3"] = """
+# Point-cloud transport on a noisy helix tube against an independent resampling (the hard
+# case: long thin shapes converge slowest). Cases set FIGURES, shown in the table's last column.
+_HELIX = """
 import numpy as np
-from otmorph.transport import sparse_sinkhorn
 rng = np.random.default_rng(0)
-t = np.linspace(0, 20, 10000)
+t = np.linspace(0, 20, COUNT)
 helix = np.column_stack([np.cos(t), np.sin(t), t / 5])
-x = helix + rng.normal(0, 0.05, (10000, 3))
-y = helix[rng.permutation(10000)] + rng.normal(0, 0.05, (10000, 3))
+x = helix + rng.normal(0, 0.05, (COUNT, 3))
+y = helix[rng.permutation(COUNT)] + rng.normal(0, 0.05, (COUNT, 3))
+"""
+_SINKHORN = (
+    _HELIX
+    + """
+import warnings
+from otmorph.transport import sparse_sinkhorn
+warnings.simplefilter("ignore")
 # timed
-sparse_sinkhorn(x, y)
+result = sparse_sinkhorn(x, y, tol=1e-3, max_iter=MAX_ITER)
+FIGURES = {"iterations": result.iterations, "marginal error": f"{result.marginal_error:.1e}",
+           "converged": result.converged, "edges": result.diagnostics["support_edges"],
+           "cost": f"{result.cost:.6g}"}
+"""
+)
+_SPARSE_EXACT = (
+    _HELIX
+    + """
+from otmorph.transport import sparse_network_simplex
+# timed
+result = sparse_network_simplex(x, y)
+FIGURES = {"cost": f"{result.cost:.6g}", "marginal error": f"{result.marginal_error:.1e}",
+           "edges": result.diagnostics["support_edges"]}
+"""
+)
+for _count, _max_iter in ((10000, 50000), (30000, 50000), (100000, 8000)):
+    CASES[f"sparse_sinkhorn helix {_count:,} × {_count:,}, k = 15, tol 1e-3"] = (
+        f"COUNT = {_count}\nMAX_ITER = {_max_iter}\n" + _SINKHORN
+    )
+    CASES[f"  sparse_network_simplex helix {_count:,}"] = f"COUNT = {_count}\n" + _SPARSE_EXACT
+
+# One iteration's memory traffic at 330k points: two CSR products (data, 32-bit indices,
+# gathered vector entries) and the row pointers, against a numpy copy of 512 MiB.
+CASES["sparse_sinkhorn helix 330,000: 200 iterations (per-iteration cost)"] = (
+    "COUNT = 330000\nMAX_ITER = 200\n"
+    + _SINKHORN
+    + """
+edges = result.diagnostics["support_edges"]
+per_iteration = SECONDS_SO_FAR() / result.iterations
+traffic = 2 * edges * (8 + 4 + 8) + 2 * 4 * COUNT * 8
+FIGURES = {"edges": edges, "ms per iteration (incl. set-up)": f"{1000 * per_iteration:.1f}",
+           "GB/s effective": f"{traffic / per_iteration / 1e9:.2f}"}
+"""
+)
+CASES["numpy copy of 512 MiB (memory bandwidth reference)"] = """
+import numpy as np
+source = np.ones(64 * 2**20)
+target = np.empty_like(source)
+np.copyto(target, source)
+# timed
+for _ in range(10):
+    np.copyto(target, source)
+FIGURES = {"GB/s (read + write)": f"{10 * 2 * source.nbytes / SECONDS_SO_FAR() / 1e9:.1f}"}
+"""
+
+# POT's dense log-domain Sinkhorn on the complete cost matrix, beside ours on the sparse
+# support, same ε (0.1 × the median support edge cost): where a dense matrix still fits.
+_DENSE = (
+    _HELIX
+    + """
+import ot
+from otmorph.transport import knn_support
+support = knn_support(x, y, 15)
+epsilon = 0.1 * float(np.median(support.costs[support.costs > 0]))
+weights = np.full(COUNT, 1.0 / COUNT)
+cost = ot.dist(x, y)
+# timed
+plan, log = ot.sinkhorn(weights, weights, cost, epsilon, method="sinkhorn_log",
+                        stopThr=1e-3, numItermax=20000, log=True)
+error = np.abs(plan.sum(1) - weights).sum() + np.abs(plan.sum(0) - weights).sum()
+FIGURES = {"iterations": log["niter"], "marginal error": f"{error:.1e}",
+           "cost": f"{float(np.sum(plan * cost)):.6g}"}
+"""
+)
+CASES["POT dense ot.sinkhorn (log) helix 3,000 × 3,000, same ε"] = "COUNT = 3000\n" + _DENSE
+CASES["  sparse_sinkhorn, same points"] = "COUNT = 3000\nMAX_ITER = 50000\n" + _SINKHORN
+
+# A whole pair of the synthetic "large" preset: about 77k → 326k points, segmentation of
+# both scans (no labels), matching, and transport within the matched segments (2 threads).
+CASES["large pair 77k → 326k: segment + match + ot (network simplex, 2 threads)"] = """
+import numpy as np
+from otmorph.plants.match import match_segments
+from otmorph.plants.segment import segment_thin_structures
+from otmorph.plants.segment_transport import MatchProblem, TransportSettings, transport_matches
+from otmorph.synthetic.plants import PlantModel, synthetic_scan
+import time
+model = PlantModel([0.0, 1.0], preset="large", seed=1)
+clouds = [synthetic_scan(model, index, labels="none").points for index in (0, 1)]
+# timed
+segmentations = [segment_thin_structures(c, voxel_fraction=0.02, min_segment_fraction=0.01)
+                 for c in clouds]
+matches = match_segments(clouds[0], segmentations[0], clouds[1], segmentations[1], merge=True,
+                         rescue_factor=2.0)
+started = time.perf_counter()
+def members(segmentation, segments):
+    return np.concatenate([segmentation.members(s) for s in segments]).astype(np.int64)
+problems = []
+for match in matches:
+    if match.kind == "matched":
+        problems.append(MatchProblem(members(segmentations[0], match.source),
+                                     members(segmentations[1], match.target)))
+    elif match.kind == "growth":
+        anchor = members(segmentations[0], match.anchor) if match.anchor else np.arange(30)
+        problems.append(MatchProblem(anchor[:30], members(segmentations[1], match.target)))
+pairs, records = transport_matches(clouds[0], clouds[1], problems, TransportSettings(), 2)
+FIGURES = {"points": [len(c) for c in clouds], "problems": len(problems), "pairs": len(pairs),
+           "ot s": f"{time.perf_counter() - started:.1f}",
+           "largest problem": max(max(r["sizes"]) for r in records)}
 """
 
 TOMATO_CASES: dict[str, str] = {
@@ -135,10 +241,12 @@ work, TOMATO, PAINT_FULL = sys.argv[1], Path(sys.argv[2]), sys.argv[3]
 setup, timed = sys.stdin.read().split("# timed\\n")
 exec(compile(setup, "setup", "exec"))
 started = time.perf_counter()
+SECONDS_SO_FAR = lambda: time.perf_counter() - started
 exec(compile(timed, "case", "exec"))
 elapsed = time.perf_counter() - started
 peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-print(json.dumps({"seconds": elapsed, "peak_mib": peak_mib}))
+figures = globals().get("FIGURES", {})
+print(json.dumps({"seconds": elapsed, "peak_mib": peak_mib, "figures": figures}, default=str))
 """
 
 
@@ -187,21 +295,31 @@ def main() -> None:
             runs = [run_case(code, paint_full) for _ in range(arguments.repeats)]
             seconds = statistics.median(run["seconds"] for run in runs)
             peak = statistics.median(run["peak_mib"] for run in runs)
-            rows.append((name, seconds, peak))
-            print(f"{name}: {seconds:.3f} s, {peak:.0f} MiB", file=sys.stderr)
-    by_name = {name: seconds for name, seconds, _ in rows}
+            figures = "; ".join(f"{k} {v}" for k, v in runs[0].get("figures", {}).items())
+            rows.append((name, seconds, peak, figures))
+            print(f"{name}: {seconds:.3f} s, {peak:.0f} MiB {figures}", file=sys.stderr)
+    by_name = {name: seconds for name, seconds, _, _ in rows}
     lines = [
         f"# otmorph benchmarks (median of {arguments.repeats} runs, one process each)",
         "",
-        "| case | median wall time (s) | median peak RSS (MiB) |",
-        "|---|---:|---:|",
+        "| case | median wall time (s) | median peak RSS (MiB) | figures (first run) |",
+        "|---|---:|---:|---|",
     ]
-    lines += [f"| {name} | {seconds:.3f} | {peak:.0f} |" for name, seconds, peak in rows]
+    lines += [
+        f"| {name} | {seconds:.3f} | {peak:.0f} | {figures} |"
+        for name, seconds, peak, figures in rows
+    ]
     lines.append("")
     for size in (50, 200):
         simplex = by_name[f"solve_exact {size}×{size}, network_simplex"]
         cbc = by_name[f"solve_exact {size}×{size}, cbc"]
         lines.append(f"Ratio CBC / network simplex at {size}×{size}: {cbc / simplex:.0f}.")
+    for count in (10000, 30000, 100000):
+        sinkhorn = by_name[f"sparse_sinkhorn helix {count:,} × {count:,}, k = 15, tol 1e-3"]
+        exact = by_name[f"  sparse_network_simplex helix {count:,}"]
+        lines.append(
+            f"Ratio sparse Sinkhorn / sparse network simplex at {count:,}: {sinkhorn / exact:.0f}."
+        )
     ours = "ingest_scan tomato 03-10.ply (261k points), otmorph PLY reader"
     reference = "  same file, open3d.io.read_point_cloud (reference)"
     if ours in by_name:
