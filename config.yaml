@@ -27,6 +27,7 @@ plants:
     labels: column
     up_axis: z
     align: none
+    transport: {solver: sinkhorn}   # the thesis' entropic route (default: exact network simplex)
     scans:
       - {path: resources/synthetic/plants/shedding/scan_000.ply, time: 0.0}
       - {path: resources/synthetic/plants/shedding/scan_001.ply, time: 1.0}

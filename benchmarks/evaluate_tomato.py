@@ -1,11 +1,13 @@
-"""Plant structure on the real tomato4d scans: segment counts, pictures, growth in the matching.
+"""The workflow on the real tomato4d scans: segments, matching, transport, leave-one-out.
 
 Usage: ``.venv/bin/python benchmarks/evaluate_tomato.py`` (needs
 ``../shared/data/tomato4d``). Runs the workflow on the four scans (days 0, 1,
 3, 5; no labels, already registered) in ``benchmarks/output/tomato4d`` and
 writes ``benchmarks/output/tomato4d/evaluation.md``: points and segments per
-day, the segmentation pictures' paths, and per pair of days the matched,
-growth and decay segments with the times of the stages (from the logs).
+day, the segmentation pictures' paths, per pair of days the matched, growth
+and decay segments and the transport (pairs, time), and the leave-one-out
+reconstructions of days 1 (from 0 and 3) and 3 (from 1 and 5) against the
+no-segmentation baseline, with the times of the stages (from the logs).
 """
 
 from __future__ import annotations
@@ -46,6 +48,7 @@ def main() -> None:
                 "up_axis": "z",
                 "align": "none",
                 "segment": SEGMENT,
+                "frames_per_time_unit": 1,
                 "scans": [{"path": f"tomato4d/{name}", "time": time} for name, time in SCANS],
             }
         }
@@ -87,13 +90,52 @@ def main() -> None:
         )
     lines += ["", "| days | matched | growth | decay | match s |", "|---|---:|---:|---:|---:|"]
     for index in range(len(SCANS) - 1):
-        pair = json.loads((results / f"match/pair_{index:03d}.json").read_text())
-        seconds = _seconds(logs / f"match/pair_{index:03d}.log")
+        pair = json.loads((results / f"match/{index:03d}_{index + 1:03d}.json").read_text())
+        seconds = _seconds(logs / f"match/{index:03d}_{index + 1:03d}.log")
         counts = pair["counts"]
         lines.append(
             f"| {SCANS[index][1]:g} → {SCANS[index + 1][1]:g} | {counts['matched']} | "
             f"{counts['growth']} | {counts['decay']} | {seconds:.2f} |"
         )
+    lines += [
+        "",
+        "| scans | transport pairs | problems | ot_solve s |",
+        "|---|---:|---:|---:|",
+    ]
+    indices = range(len(SCANS))
+    for source, target in [(i, i + 1) for i in indices[:-1]] + [(i, i + 2) for i in indices[:-2]]:
+        name = f"{source:03d}_{target:03d}"
+        transport = json.loads((results / f"transport/{name}.json").read_text())
+        seconds = _seconds(logs / f"transport/{name}.log")
+        lines.append(
+            f"| day {SCANS[source][1]:g} → {SCANS[target][1]:g} | {transport['pairs']} | "
+            f"{len(transport['matches'])} | {seconds:.2f} |"
+        )
+    evaluation = json.loads((results / "evaluation.json").read_text())
+    lines += [
+        "",
+        "Leave-one-out (unit cube; nearest-neighbour distance, mean / std / max):",
+        "",
+        "| day | from days | method | reconstruction → scan | scan → reconstruction |",
+        "|---:|---|---|---|---|",
+    ]
+    for record in evaluation["reconstructions"]:
+        for method in ("segmentwise", "baseline"):
+            cells = [
+                " / ".join(f"{record[method][d][k]:.5f}" for k in ("mean", "std", "max"))
+                for d in ("reconstruction_to_reference", "reference_to_reconstruction")
+            ]
+            days = " and ".join(f"{SCANS[i][1]:g}" for i in record["from"])
+            lines.append(
+                f"| {SCANS[record['scan']][1]:g} | {days} | {method} | {cells[0]} | {cells[1]} |"
+            )
+    lines += [
+        "",
+        "Segment-wise better than the baseline on both distances: "
+        f"{evaluation['segmentwise_better_on_both_distances']} "
+        f"(evaluate {_seconds(logs / 'evaluate.log'):.1f} s; thesis, Komatsuna: mean 0.001728, "
+        "std 0.001130, max 0.00788).",
+    ]
     text = "\n".join(lines) + "\n"
     (WORK / "evaluation.md").write_text(text, encoding="utf-8")
     print(text)

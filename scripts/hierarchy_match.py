@@ -1,4 +1,4 @@
-"""Snakemake wrapper: match the segments of two successive scans."""
+"""Snakemake wrapper: match the segments of two scans."""
 
 from otmorph.stages.logs import run_logged
 from otmorph.stages.plants import match_pair
@@ -9,7 +9,7 @@ run_logged(
     match_pair,
     segment_p=snakemake.input.source,
     segment_q=snakemake.input.target,
-    index=int(snakemake.wildcards.index),
+    pair=(int(snakemake.wildcards.source), int(snakemake.wildcards.target)),
     labels=snakemake.params.labels,
     up_axis=snakemake.params.up_axis,
     settings=dict(snakemake.params.settings),

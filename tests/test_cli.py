@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from otmorph.cli import build_parser, main
-from otmorph.io.artifacts import read_json, sha256_file
+from otmorph.io.artifacts import read_json, read_npz, sha256_file
 from otmorph.io.ply import read_ply_vertices
 from tests.conftest import ROOT
 
@@ -20,6 +20,7 @@ STAGES = (
     "align",
     "segment",
     "hierarchy-match",
+    "ot-solve",
     "check-config",
 )
 
@@ -112,8 +113,9 @@ def test_stages_chain_and_match_the_workflow_bytes(tmp_path):
         "hierarchy-match",
         tmp_path / "g0.npz",
         tmp_path / "g1.npz",
-        "--index",
+        "--pair",
         0,
+        1,
         "--labels",
         "column",
         "--consistent-labels",
@@ -123,6 +125,26 @@ def test_stages_chain_and_match_the_workflow_bytes(tmp_path):
         tmp_path / "m.json",
     )
     assert read_json(tmp_path / "m.json")["counts"]["growth"] == 2
+    assert sha256_file(tmp_path / "m.npz") == goldens["results/plants/sapling/match/000_001.npz"]
+    _run(
+        "ot-solve",
+        tmp_path / "g0.npz",
+        tmp_path / "g1.npz",
+        "--match-arrays",
+        tmp_path / "m.npz",
+        "--match-summary",
+        tmp_path / "m.json",
+        "--threads",
+        2,
+        "--output-arrays",
+        tmp_path / "t.npz",
+        "--output-summary",
+        tmp_path / "t.json",
+    )
+    assert read_json(tmp_path / "t.json")["pairs"] == len(read_npz(tmp_path / "t.npz")["start"])
+    assert (
+        sha256_file(tmp_path / "t.npz") == goldens["results/plants/sapling/transport/000_001.npz"]
+    )
     paint = tmp_path / "brown"
     _run("synthetic-paint", "--model", "sparkling_brown", "--seed", 1, "--output", paint)
     assert (

@@ -15,6 +15,7 @@ from otmorph import __version__
 from otmorph.errors import OtmorphError
 from otmorph.io.scans import LABEL_MODES
 from otmorph.plants.axes import UP_AXES
+from otmorph.plants.segment_transport import PREALIGNMENTS, SOLVERS
 from otmorph.stages.logs import run_logged
 from otmorph.synthetic.paints import PAINT_MODELS, PAINT_PRESETS
 from otmorph.synthetic.plants import LABEL_MODES as SYNTHETIC_LABEL_MODES
@@ -120,13 +121,36 @@ def _segment(arguments):
     }
 
 
+def _ot_solve(arguments):
+    from otmorph.stages.transport import solve_pair
+
+    return solve_pair, {
+        "segment_p": arguments.source,
+        "segment_q": arguments.target,
+        "match_arrays": arguments.match_arrays,
+        "match_summary": arguments.match_summary,
+        "settings": {
+            "solver": arguments.solver,
+            "k": arguments.k,
+            "epsilon_factor": arguments.epsilon_factor,
+            "tolerance": arguments.tolerance,
+            "max_iterations": arguments.max_iterations,
+            "prealign": arguments.prealign,
+        },
+        "decay_mode": arguments.decay,
+        "threads": arguments.threads,
+        "output_arrays": arguments.output_arrays,
+        "output_summary": arguments.output_summary,
+    }
+
+
 def _hierarchy_match(arguments):
     from otmorph.stages.plants import match_pair
 
     return match_pair, {
         "segment_p": arguments.source,
         "segment_q": arguments.target,
-        "index": arguments.index,
+        "pair": tuple(arguments.pair),
         "labels": arguments.labels,
         "up_axis": arguments.up_axis,
         "settings": {
@@ -252,12 +276,10 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--output-picture", required=True, help="PNG to write")
     command.set_defaults(stage=_segment)
 
-    command = commands.add_parser(
-        "hierarchy-match", help="match the segments of two successive scans"
-    )
+    command = commands.add_parser("hierarchy-match", help="match the segments of two scans")
     command.add_argument("source", help="segment .npz of scan i")
-    command.add_argument("target", help="segment .npz of scan i + 1")
-    command.add_argument("--index", type=int, required=True, help="i")
+    command.add_argument("target", help="segment .npz of scan j")
+    command.add_argument("--pair", type=int, nargs=2, required=True, metavar=("I", "J"))
     command.add_argument("--labels", choices=LABEL_MODES, default="none")
     command.add_argument("--up-axis", choices=UP_AXES, default="z")
     command.add_argument("--consistent-labels", action="store_true")
@@ -268,6 +290,25 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--output-arrays", required=True)
     command.add_argument("--output-summary", required=True)
     command.set_defaults(stage=_hierarchy_match)
+
+    command = commands.add_parser(
+        "ot-solve", help="transport within every matched segment pair of two scans"
+    )
+    command.add_argument("source", help="segment .npz of scan i")
+    command.add_argument("target", help="segment .npz of scan j")
+    command.add_argument("--match-arrays", required=True, help="hierarchy-match .npz")
+    command.add_argument("--match-summary", required=True, help="hierarchy-match .json")
+    command.add_argument("--solver", choices=SOLVERS, default="network_simplex")
+    command.add_argument("--k", type=int, default=15)
+    command.add_argument("--epsilon-factor", type=float, default=0.1)
+    command.add_argument("--tolerance", type=float, default=1e-3)
+    command.add_argument("--max-iterations", type=int, default=50000)
+    command.add_argument("--prealign", choices=PREALIGNMENTS, default="gaussian")
+    command.add_argument("--decay", choices=("fall", "fade"), default="fall")
+    command.add_argument("--threads", type=int, default=1)
+    command.add_argument("--output-arrays", required=True)
+    command.add_argument("--output-summary", required=True)
+    command.set_defaults(stage=_ot_solve)
 
     command = commands.add_parser(
         "check-config", help="validate a workflow config against the schema, and its paths"

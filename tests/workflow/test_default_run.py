@@ -35,7 +35,17 @@ def test_goldens_cover_every_stage(default_run):
         name.split("/")[3] if name.startswith("results/") else "synthetic"
         for name in read_goldens()
     }
-    assert stages == {"ingest", "synthetic", "align", "segment", "match"}
+    assert stages == {
+        "ingest",
+        "synthetic",
+        "align",
+        "segment",
+        "match",
+        "transport",
+        "frames",
+        "evaluation.json",
+        "evaluation.png",
+    }
 
 
 def test_ingested_scans_are_the_generated_ones(default_run):
@@ -87,7 +97,9 @@ def test_logs_record_progress(default_run):
 
 def _pairs(default_run, sequence):
     return [
-        json.loads((default_run / f"results/plants/{sequence}/match/pair_{i:03d}.json").read_text())
+        json.loads(
+            (default_run / f"results/plants/{sequence}/match/{i:03d}_{i + 1:03d}.json").read_text()
+        )
         for i in range(3)
     ]
 
@@ -99,7 +111,7 @@ def test_budding_gives_growth_and_the_lost_leaf_a_decay_segment(default_run):
     assert [pair["counts"]["decay"] for pair in _pairs(default_run, "shedding")] == [0, 0, 1]
     assert [pair["by"] for pair in _pairs(default_run, "sapling")] == ["labels"] * 3
     assert [pair["by"] for pair in _pairs(default_run, "shedding")] == ["shape"] * 3
-    virtual = read_npz(default_run / "results/plants/shedding/match/pair_002.npz")
+    virtual = read_npz(default_run / "results/plants/shedding/match/002_003.npz")
     (target,) = [name for name in virtual if name.startswith("decay_") and name.endswith("_target")]
     floor = read_npz(default_run / "results/plants/shedding/segment/scan_003.npz")["points"][
         :, 2
@@ -126,3 +138,98 @@ def test_segmentation_pictures_exist(default_run):
     for sequence in ("sapling", "shedding", "seedling"):
         picture = read_image(default_run / f"results/plants/{sequence}/segment/scan_003.png")
         assert picture.shape == (400, 800, 3) and picture.std() > 0.02
+
+
+def _unique_rows(points):
+    return np.unique(np.asarray(points, dtype=np.float64), axis=0)
+
+
+def test_point_pairs_start_on_p_and_end_on_q(default_run):
+    for sequence in ("sapling", "shedding", "seedling"):
+        for index in range(3):
+            pairs = read_npz(
+                default_run / f"results/plants/{sequence}/transport/{index:03d}_{index + 1:03d}.npz"
+            )
+            points_p = read_npz(
+                default_run / f"results/plants/{sequence}/segment/scan_{index:03d}.npz"
+            )["points"]
+            points_q = read_npz(
+                default_run / f"results/plants/{sequence}/segment/scan_{index + 1:03d}.npz"
+            )["points"]
+            # t = 0 is P and t = 1 is Q, up to duplicates (and decay targets)
+            np.testing.assert_array_equal(_unique_rows(pairs["start"]), _unique_rows(points_p))
+            real = pairs["target_point"] >= 0
+            np.testing.assert_array_equal(_unique_rows(pairs["end"][real]), _unique_rows(points_q))
+            assert len(pairs["start"]) <= 2 * (len(points_p) + len(points_q))
+            summary = json.loads(
+                (
+                    default_run
+                    / f"results/plants/{sequence}/transport/{index:03d}_{index + 1:03d}.json"
+                ).read_text()
+            )
+            assert summary["pairs"] == len(pairs["start"])
+            assert summary["solver"] == (
+                "sinkhorn" if sequence == "shedding" else "network_simplex"
+            )
+
+
+def test_frames_show_every_scan_at_its_time(default_run):
+    for sequence in ("sapling", "shedding", "seedling"):
+        summary = json.loads(
+            (default_run / f"results/plants/{sequence}/frames/frames.json").read_text()
+        )
+        frames = read_npz(default_run / f"results/plants/{sequence}/frames/frames.npz")
+        times = [
+            scan["time"]
+            for scan in json.loads(
+                (default_run / f"results/plants/{sequence}/ingest/sequence.json").read_text()
+            )["scans"]
+        ]
+        for index, time in enumerate(times):
+            (frame,) = [
+                f
+                for f in summary["frames"]
+                if f["time"] == time and (f["t"] == 0.0 or index == len(times) - 1)
+            ]
+            positions = frames[f"positions_{frame['frame']:04d}"]
+            assert len(positions) == frame["points"]
+            scan = read_npz(default_run / f"results/plants/{sequence}/segment/scan_{index:03d}.npz")
+            expected = _unique_rows(scan["points"].astype(np.float32))
+            shown = _unique_rows(positions)
+            if index < len(times) - 1:
+                np.testing.assert_array_equal(shown, expected)
+            else:
+                # the last scan, and lost segments on the floor beside it
+                last = read_npz(
+                    default_run
+                    / f"results/plants/{sequence}/transport/{index - 1:03d}_{index:03d}.npz"
+                )
+                virtual = last["end"][last["target_point"] < 0].astype(np.float32)
+                extra = {tuple(row) for row in shown} - {tuple(row) for row in expected}
+                assert {tuple(row) for row in expected} <= {tuple(row) for row in shown}
+                assert extra <= {tuple(row) for row in virtual}
+                assert (len(extra) > 0) == (sequence == "shedding" or len(virtual) > 0)
+        # one fixed point count per interval
+        for frame in summary["frames"]:
+            assert len(frames[f"labels_{frame['frame']:04d}"]) == frame["points"]
+            assert frames[f"colors_{frame['frame']:04d}"].shape == (frame["points"], 3)
+
+
+def test_evaluation_is_written_for_every_sequence(default_run):
+    for sequence in ("sapling", "shedding", "seedling"):
+        evaluation = json.loads(
+            (default_run / f"results/plants/{sequence}/evaluation.json").read_text()
+        )
+        assert [r["scan"] for r in evaluation["reconstructions"]] == [1, 2]
+        for record in evaluation["reconstructions"]:
+            for method in ("segmentwise", "baseline"):
+                for statistics in record[method].values():
+                    assert 0 <= statistics["mean"] <= statistics["max"] < 1  # unit cube
+            # against the generator's noise-free points, the scan itself is closest
+            exact = record["exact_surface"]
+            scan_error = exact["scan"]["reconstruction_to_reference"]["mean"]
+            assert scan_error < exact["segmentwise"]["reconstruction_to_reference"]["mean"]
+    # where the segments are the true parts and their labels agree, transport within
+    # segments beats one transport over the whole plant on both distances (thesis Fig. 4.3)
+    sapling = json.loads((default_run / "results/plants/sapling/evaluation.json").read_text())
+    assert sapling["segmentwise_better_on_both_distances"]

@@ -31,6 +31,8 @@ wildcard_constraints:
     synthetic_sequence=names_pattern(SYNTHETIC["plants"]),
     synthetic_paint=names_pattern(SYNTHETIC["paints"]),
     index=r"\d{3}",
+    source=r"\d{3}",
+    target=r"\d{3}",
 
 
 def scan_indices(sequence):
@@ -61,10 +63,46 @@ def scan_arrays(wildcards):
     )
 
 
-def next_scan_segmentation(wildcards):
-    return "results/plants/{sequence}/segment/scan_{index:03d}.npz".format(
-        sequence=wildcards.sequence, index=int(wildcards.index) + 1
-    )
+def pair_paths(pattern, sequence, step):
+    """``pattern`` for every pair of scans ``step`` apart (1: successive, 2: leave-one-out)."""
+    indices = scan_indices(sequence)
+    return [
+        pattern.format(sequence=sequence, source=source, target=target)
+        for source, target in zip(indices, indices[step:])
+    ]
+
+
+TRANSPORT = "results/plants/{sequence}/transport/{source}_{target}.npz"
+
+
+def successive_transports(wildcards):
+    return pair_paths(TRANSPORT, wildcards.sequence, 1)
+
+
+def skip_transports(wildcards):
+    return pair_paths(TRANSPORT, wildcards.sequence, 2)
+
+
+def synthetic_truths(wildcards):
+    """The generator's truth files of a synthetic sequence's scans; none for real data."""
+    sequence = wildcards.sequence
+    expected = [
+        f"{SYNTHETIC_DIRECTORY}/plants/{sequence}/scan_{index}.ply"
+        for index in scan_indices(sequence)
+    ]
+    paths = [scan["path"] for scan in config["plants"][sequence]["scans"]]
+    if sequence not in SYNTHETIC["plants"] or paths != expected:
+        return []
+    return [path[: -len(".ply")] + ".truth.npz" for path in paths]
+
+
+def match_setting(name):
+    """An input function returning ``config["plants"][sequence]["match"][name]``."""
+
+    def setting(wildcards):
+        return config["plants"][wildcards.sequence]["match"][name]
+
+    return setting
 
 
 def scan_times(wildcards):
@@ -113,11 +151,13 @@ def final_outputs():
             sequence=sequence,
             index=indices,
         )
-        outputs += expand(
-            "results/plants/{sequence}/match/pair_{index}.json",
-            sequence=sequence,
-            index=indices[:-1],
+        outputs += pair_paths(
+            "results/plants/{sequence}/transport/{source}_{target}.json", sequence, 1
         )
+        outputs.append(f"results/plants/{sequence}/frames/frames.json")
+        if len(indices) >= 3:
+            outputs.append(f"results/plants/{sequence}/evaluation.json")
+            outputs.append(f"results/plants/{sequence}/evaluation.png")
     outputs += expand(
         "results/paints/{paint}/ingest/paint.json", paint=config["paints"]
     )

@@ -92,13 +92,13 @@ rule segment:
 
 rule hierarchy_match:
     input:
-        source="results/plants/{sequence}/segment/scan_{index}.npz",
-        target=next_scan_segmentation,
+        source="results/plants/{sequence}/segment/scan_{source}.npz",
+        target="results/plants/{sequence}/segment/scan_{target}.npz",
     output:
-        arrays="results/plants/{sequence}/match/pair_{index}.npz",
-        summary="results/plants/{sequence}/match/pair_{index}.json",
+        arrays="results/plants/{sequence}/match/{source}_{target}.npz",
+        summary="results/plants/{sequence}/match/{source}_{target}.json",
     log:
-        "results/logs/plants/{sequence}/match/pair_{index}.log",
+        "results/logs/plants/{sequence}/match/{source}_{target}.log",
     conda:
         ENVIRONMENT
     threads: 1
@@ -111,3 +111,74 @@ rule hierarchy_match:
         settings=sequence_setting("match"),
     script:
         "../../scripts/hierarchy_match.py"
+
+
+rule ot_solve:
+    input:
+        source="results/plants/{sequence}/segment/scan_{source}.npz",
+        target="results/plants/{sequence}/segment/scan_{target}.npz",
+        match_arrays="results/plants/{sequence}/match/{source}_{target}.npz",
+        match_summary="results/plants/{sequence}/match/{source}_{target}.json",
+    output:
+        arrays="results/plants/{sequence}/transport/{source}_{target}.npz",
+        summary="results/plants/{sequence}/transport/{source}_{target}.json",
+    log:
+        "results/logs/plants/{sequence}/transport/{source}_{target}.log",
+    conda:
+        ENVIRONMENT
+    threads: 2
+    resources:
+        mem_mb=8000,
+        runtime=60,
+    params:
+        settings=sequence_setting("transport"),
+        decay=match_setting("decay"),
+    script:
+        "../../scripts/ot_solve.py"
+
+
+rule frames:
+    input:
+        transports=successive_transports,
+        scans=scan_arrays,
+    output:
+        arrays="results/plants/{sequence}/frames/frames.npz",
+        summary="results/plants/{sequence}/frames/frames.json",
+    log:
+        "results/logs/plants/{sequence}/frames.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=8000,
+        runtime=30,
+    params:
+        times=scan_times,
+        frames_per_time_unit=sequence_setting("frames_per_time_unit"),
+    script:
+        "../../scripts/frames.py"
+
+
+rule evaluate:
+    input:
+        aligned="results/plants/{sequence}/align/aligned.npz",
+        align_summary="results/plants/{sequence}/align/align.json",
+        transports=skip_transports,
+        truths=synthetic_truths,
+    output:
+        summary="results/plants/{sequence}/evaluation.json",
+        picture="results/plants/{sequence}/evaluation.png",
+    log:
+        "results/logs/plants/{sequence}/evaluate.log",
+    conda:
+        ENVIRONMENT
+    threads: 2
+    resources:
+        mem_mb=8000,
+        runtime=60,
+    params:
+        times=scan_times,
+        settings=sequence_setting("transport"),
+        up_axis=sequence_setting("up_axis"),
+    script:
+        "../../scripts/evaluate.py"

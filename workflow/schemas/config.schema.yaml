@@ -167,6 +167,47 @@ properties:
               type: integer
               minimum: 10
               default: 400
+        transport:
+          description: Point transport within every matched segment pair (thesis 4.3.4).
+          type: object
+          additionalProperties: false
+          default: {}
+          properties:
+            solver:
+              description: network_simplex (exact OT on the kNN support; default, 40x faster here) or sinkhorn (entropic OT on the same support, the thesis' choice).
+              type: string
+              enum: [network_simplex, sinkhorn]
+              default: network_simplex
+            k:
+              description: Neighbours in each direction of the sparse kNN support.
+              type: integer
+              minimum: 1
+              default: 15
+            epsilon_factor:
+              description: Sinkhorn; epsilon as this multiple of the median support edge cost.
+              type: number
+              exclusiveMinimum: 0
+              default: 0.1
+            tolerance:
+              description: Sinkhorn; marginal L1 error to stop at.
+              type: number
+              exclusiveMinimum: 0
+              default: 0.001
+            max_iterations:
+              description: Sinkhorn; iterations over all epsilon stages.
+              type: integer
+              minimum: 1
+              default: 50000
+            prealign:
+              description: gaussian (move each source segment by the closed-form OT map between the two segments' Gaussians before building the kNN support, so grown or stretched segments pair by relative position) or none (the thesis' raw kNN support).
+              type: string
+              enum: [gaussian, none]
+              default: gaussian
+        frames_per_time_unit:
+          description: Animation frames per unit of scan time (frames are spaced by acquisition time).
+          type: number
+          exclusiveMinimum: 0
+          default: 4
   paints:
     description: Measured paints, each a paint directory.
     type: object

@@ -1,9 +1,12 @@
-"""Measures of segmentation and matching quality against known truth."""
+"""Quality measures: segmentation against known parts, reconstructions against scans."""
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 from scipy.special import comb
+
+from otmorph.arrays import checked_points
 
 
 def adjusted_rand_index(truth: np.ndarray, predicted: np.ndarray) -> float:
@@ -32,3 +35,53 @@ def adjusted_rand_index(truth: np.ndarray, predicted: np.ndarray) -> float:
     if maximum == expected:
         return 1.0
     return float((pairs - expected) / (maximum - expected))
+
+
+def nearest_neighbour_statistics(
+    reconstruction: np.ndarray, reference: np.ndarray, scale: float = 1.0
+) -> dict[str, dict[str, float]]:
+    """Nearest-neighbour distances both ways between a reconstruction and a reference cloud.
+
+    The thesis' verification measure (§4.4): for every reconstructed point the
+    distance to the nearest reference point, and for every reference point the
+    distance to the nearest reconstructed point, multiplied by ``scale`` (the
+    factor that maps the sequence into the unit cube).
+
+    Parameters
+    ----------
+    reconstruction : (k, 3) float64
+    reference : (n, 3) float64
+    scale : float
+        > 0.
+
+    Returns
+    -------
+    dict
+        ``{"reconstruction_to_reference": {"mean", "std", "max"},
+        "reference_to_reconstruction": {...}}``.
+    """
+    reconstruction = checked_points(reconstruction, "reconstruction")
+    reference = checked_points(reference, "reference")
+    if not scale > 0:
+        raise ValueError(f"scale: expected > 0, received {scale}")
+    return {
+        "reconstruction_to_reference": _summary(
+            nearest_distances(reconstruction, reference) * scale
+        ),
+        "reference_to_reconstruction": _summary(
+            nearest_distances(reference, reconstruction) * scale
+        ),
+    }
+
+
+def nearest_distances(points: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """(k,) distance from each of ``points`` (k, 3) to its nearest point of ``reference``."""
+    return cKDTree(reference).query(points, workers=-1)[0]
+
+
+def _summary(distances: np.ndarray) -> dict[str, float]:
+    return {
+        "mean": float(distances.mean()),
+        "std": float(distances.std()),
+        "max": float(distances.max()),
+    }

@@ -13,6 +13,7 @@ import numpy as np
 
 from otmorph.plants.axes import up_index
 from otmorph.plants.segment import Segmentation
+from otmorph.render.point_views import SideViews
 
 
 def segment_colors(count: int) -> np.ndarray:
@@ -44,7 +45,6 @@ def segmentation_figure(
     """
     points = np.asarray(points, dtype=np.float64)
     up = up_index(up_axis)
-    horizontal = [axis for axis in range(3) if axis != up]
     colors = segment_colors(segmentation.count)
     centroids = np.zeros((segmentation.count, 3))
     sizes = segmentation.sizes()
@@ -56,26 +56,10 @@ def segmentation_figure(
     if segmentation.virtual_root:
         centroids[segmentation.root] = points.mean(axis=0)
         centroids[segmentation.root, up] = points[:, up].min()
-    low, high = points.min(axis=0), points.max(axis=0)
-    span = float(max(np.max(high - low), 1e-12)) * 1.08
-    centre = 0.5 * (low + high)
-    views = []
-    for across in horizontal:
-        image = np.full((size, size, 3), 0.08)
-
-        def pixels(coordinates, across=across):
-            column = (coordinates[:, across] - centre[across]) / span * (size - 1) + 0.5 * size
-            row = 0.5 * size - (coordinates[:, up] - centre[up]) / span * (size - 1)
-            return np.clip(row.astype(int), 0, size - 1), np.clip(column.astype(int), 0, size - 1)
-
-        row, column = pixels(points)
-        order = np.argsort(points[:, 3 - up - across])  # far points first
-        for dr in (0, 1):
-            for dc in (0, 1):
-                image[
-                    np.clip(row[order] + dr, 0, size - 1), np.clip(column[order] + dc, 0, size - 1)
-                ] = colors[segmentation.point_segments[order]]
-        node_row, node_column = pixels(centroids)
+    side = SideViews(points, up_axis, size)
+    views = side.draw(points, colors[segmentation.point_segments])
+    for view, image in enumerate(views):
+        node_row, node_column = side.pixels(centroids, view)
         for child, parent in enumerate(segmentation.parents):
             if parent >= 0:
                 _line(
@@ -89,7 +73,6 @@ def segmentation_figure(
             radius = 4 if segment == segmentation.root else 3
             _disc(image, node_row[segment], node_column[segment], radius + 1, (1.0, 1.0, 1.0))
             _disc(image, node_row[segment], node_column[segment], radius, colors[segment])
-        views.append(image)
     return np.concatenate(views, axis=1)
 
 

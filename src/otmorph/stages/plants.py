@@ -179,14 +179,17 @@ def segment_scan(
 def match_pair(
     segment_p: str | Path,
     segment_q: str | Path,
-    index: int,
+    pair: tuple[int, int],
     labels: str,
     up_axis: str,
     settings: dict,
     output_arrays: str | Path,
     output_summary: str | Path,
 ) -> None:
-    """Match the segments of scans ``index`` and ``index + 1``; make the virtual segments.
+    """Match the segments of scans ``pair`` = (P, Q); make the virtual segments.
+
+    Successive scans make the animation; scans two apart make the
+    leave-one-out evaluation.
 
     Writes the matches to ``output_summary`` and, per growth match ``m``,
     ``growth_MMM_source`` (indices into P of the duplicated points) and, per
@@ -249,7 +252,7 @@ def match_pair(
     write_json(
         output_summary,
         {
-            "pair": [index, index + 1],
+            "pair": [int(pair[0]), int(pair[1])],
             "by": "labels" if consistent else "shape",
             "counts": counts,
             "matches": records,
@@ -257,5 +260,5 @@ def match_pair(
         },
     )
     stage_logger().info(
-        "pair %d→%d: %s in %.2f s", index, index + 1, counts, time.perf_counter() - started
+        "pair %d→%d: %s in %.2f s", pair[0], pair[1], counts, time.perf_counter() - started
     )

@@ -1,0 +1,214 @@
+"""Transport restricted to matched segments: the point pairs of one scan interval (§4.3.4).
+
+Every segment match of :mod:`otmorph.plants.match` becomes an independent
+transport problem between its P points (or the duplicated points of a
+virtual growth source) and its Q points, solved on the sparse kNN support
+and rounded to point pairs by T̂ = ½ (T′ + T″). A lost segment needs no
+transport: each of its points moves to its own virtual target (on the floor,
+or in place to fade). Problems run on a thread pool; results are assembled
+in match order, so the output does not depend on the thread count.
+
+Pre-alignment (ours, ``prealign="gaussian"``, the default): before the kNN
+support is built, P's points are moved by the closed-form OT map between the
+two segments' Gaussian approximations (the Bures–Wasserstein map
+x ↦ μ_Q + A (x − μ_P), POT's ``bures_wasserstein_mapping``), so that a
+segment that grew, stretched or turned is compared by relative position. A
+kNN support on the raw points cannot carry a 20 % stretch of a 1,000-point
+stem: only its long feasibility edges can, the exact plan on it cost 128 mm²
+against 0.80 after the map, and Sinkhorn stalled at marginal error 6e-3
+after 50k iterations against 3.5k iterations to 1e-3 (synthetic shedding,
+scans 0 → 1). The pairs keep the original positions.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from otmorph.plants.interpolate import PointPairs
+from otmorph.transport import (
+    SinkhornNotConvergedWarning,
+    round_plan,
+    sparse_network_simplex,
+    sparse_sinkhorn,
+)
+
+SOLVERS = ("network_simplex", "sinkhorn")
+PREALIGNMENTS = ("gaussian", "none")
+# Covariances get this share of their mean variance on the diagonal, so that flat
+# leaves and thin stems (rank-deficient covariances) still have a map.
+COVARIANCE_REGULARISATION = 1e-3
+
+
+@dataclass(frozen=True)
+class TransportSettings:
+    """Solver choice and parameters (config ``plants.<sequence>.transport``)."""
+
+    solver: str = "network_simplex"
+    k: int = 15
+    epsilon_factor: float = 0.1
+    tolerance: float = 1e-3
+    max_iterations: int = 50000
+    prealign: str = "gaussian"
+
+    def __post_init__(self):
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver: expected one of {SOLVERS}, received {self.solver!r}")
+        if self.prealign not in PREALIGNMENTS:
+            raise ValueError(
+                f"prealign: expected one of {PREALIGNMENTS}, received {self.prealign!r}"
+            )
+
+
+@dataclass(frozen=True)
+class MatchProblem:
+    """One segment match as a transport problem.
+
+    Attributes
+    ----------
+    source_points : (n,) int64
+        Indices into P (repeated for a growth source's duplicates).
+    target_points : (m,) int64
+        Indices into Q; empty for decay.
+    decay_target : (n, 3) float64 or None
+        The end positions of a lost segment's points.
+    fade : bool
+    """
+
+    source_points: np.ndarray
+    target_points: np.ndarray
+    decay_target: np.ndarray | None = None
+    fade: bool = False
+
+
+def transport_matches(
+    points_p: np.ndarray,
+    points_q: np.ndarray,
+    problems: list[MatchProblem],
+    settings: TransportSettings,
+    threads: int = 1,
+    on_done=None,
+) -> tuple[PointPairs, list[dict]]:
+    """Solve every match's transport and concatenate the rounded point pairs.
+
+    Parameters
+    ----------
+    points_p, points_q : (n, 3), (m, 3) float64
+        The two scans in one frame.
+    problems : list of MatchProblem
+        In match order; pairs carry their position in this list as ``match``.
+    settings : TransportSettings
+    threads : int
+        Problems solved at once.
+    on_done : callable, optional
+        Called as ``on_done(match, diagnostics)`` when a problem finishes (progress).
+
+    Returns
+    -------
+    pairs : PointPairs
+    diagnostics : list of dict
+        Per match: sizes, solver, cost, pairs, seconds (not in artifacts), and for
+        Sinkhorn iterations, marginal error, converged.
+    """
+    if threads < 1:
+        raise ValueError(f"threads: expected ≥ 1, received {threads}")
+
+    def solve(number: int):
+        started = time.perf_counter()
+        pairs, record = _solve_one(points_p, points_q, problems[number], settings, number)
+        record["seconds"] = time.perf_counter() - started
+        if on_done is not None:
+            on_done(number, record)
+        return pairs, record
+
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        results = list(pool.map(solve, range(len(problems))))
+    return PointPairs.concatenate([pairs for pairs, _ in results]), [r for _, r in results]
+
+
+def _solve_one(points_p, points_q, problem: MatchProblem, settings, number):
+    source = np.asarray(problem.source_points, dtype=np.int64)
+    target = np.asarray(problem.target_points, dtype=np.int64)
+    if len(source) == 0:
+        raise ValueError(f"match {number}: the source side holds no points")
+    if problem.decay_target is not None:
+        end = np.asarray(problem.decay_target, dtype=np.float64)
+        if end.shape != (len(source), 3):
+            raise ValueError(
+                f"match {number}: decay target expected shape ({len(source)}, 3), "
+                f"received {end.shape}"
+            )
+        pairs = PointPairs(
+            points_p[source].copy(),
+            end.copy(),
+            np.full(len(source), number, dtype=np.int64),
+            source,
+            np.full(len(source), -1, dtype=np.int64),
+            np.full(len(source), problem.fade),
+        )
+        return pairs, {"match": number, "kind": "decay", "sizes": [len(source), len(source)]}
+    if len(target) == 0:
+        raise ValueError(f"match {number}: the target side holds no points")
+    x, y = points_p[source], points_q[target]
+    record = {"match": number, "sizes": [len(source), len(target)], "solver": settings.solver}
+    moved = gaussian_prealignment(x, y) if settings.prealign == "gaussian" else x
+    if settings.solver == "network_simplex":
+        result = sparse_network_simplex(moved, y, k=settings.k)
+        record.update(result.diagnostics)
+        record.update(cost=result.cost, marginal_error=result.marginal_error)
+    else:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", SinkhornNotConvergedWarning)
+            result = sparse_sinkhorn(
+                moved,
+                y,
+                k=settings.k,
+                epsilon_factor=settings.epsilon_factor,
+                tol=settings.tolerance,
+                max_iter=settings.max_iterations,
+            )
+        record.update(
+            cost=result.cost,
+            marginal_error=result.marginal_error,
+            iterations=result.iterations,
+            converged=result.converged,
+            epsilon=result.epsilon,
+            support_edges=result.diagnostics["support_edges"],
+            added_edges=result.diagnostics["added_edges"],
+            warning=str(caught[0].message) if caught else None,
+        )
+    rounded = round_plan(result.plan)
+    record["pairs"] = len(rounded.source)
+    pairs = PointPairs(
+        x[rounded.source],
+        y[rounded.target],
+        np.full(len(rounded.source), number, dtype=np.int64),
+        source[rounded.source],
+        target[rounded.target],
+        np.zeros(len(rounded.source), dtype=bool),
+    )
+    return pairs, record
+
+
+def gaussian_prealignment(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """x (n, 3) moved by the Bures–Wasserstein map onto y's Gaussian (mean and covariance).
+
+    A segment of one point, or two point sets without spread, are only translated.
+    """
+    from ot.gaussian import bures_wasserstein_mapping
+
+    mean_x, mean_y = x.mean(axis=0), y.mean(axis=0)
+    covariance_x = np.cov(x.T, bias=True).reshape(3, 3)
+    covariance_y = np.cov(y.T, bias=True).reshape(3, 3)
+    spread = max(np.trace(covariance_x), np.trace(covariance_y)) / 3
+    if len(x) < 2 or len(y) < 2 or not spread > 0:
+        return x - mean_x + mean_y
+    diagonal = COVARIANCE_REGULARISATION * spread * np.eye(3)
+    linear, bias = bures_wasserstein_mapping(
+        mean_x, mean_y, covariance_x + diagonal, covariance_y + diagonal
+    )
+    return x @ np.asarray(linear) + np.asarray(bias).reshape(1, 3)

@@ -1,0 +1,159 @@
+"""evaluate: leave-one-out reconstruction of every interior scan (thesis §4.4, "Verification")."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from otmorph.io.artifacts import read_npz, write_json
+from otmorph.io.images import write_png
+from otmorph.plants.evaluate import nearest_distances, nearest_neighbour_statistics
+from otmorph.plants.interpolate import PointPairs, interpolate
+from otmorph.plants.segment_transport import MatchProblem, TransportSettings, transport_matches
+from otmorph.render.evaluation_figure import evaluation_figure
+from otmorph.stages.logs import Progress, stage_logger
+
+
+def evaluate_sequence(
+    aligned: str | Path,
+    align_summary: str | Path,
+    transports: list[str | Path],
+    times: list[float],
+    settings: dict,
+    up_axis: str,
+    threads: int,
+    truths: list[str | Path] | None,
+    output_summary: str | Path,
+    output_picture: str | Path,
+) -> None:
+    """Reconstruct scan i from scans i − 1 and i + 1 at its time; compare with the scan.
+
+    For every interior scan i the segment-wise point pairs of (i − 1, i + 1)
+    (``transports[i − 1]``, from ``ot_solve`` on that pair) are interpolated
+    at t = (t_i − t_{i−1}) / (t_{i+1} − t_{i−1}); the baseline is one
+    transport over the whole clouds (no segmentation, thesis Fig. 4.3) with
+    the same solver on the raw kNN support (no Gaussian pre-alignment: that
+    is part of our segment-wise method, not of the thesis' baseline).
+    Distances are nearest-neighbour distances both ways, in the unit cube
+    (the sequence's bounding box scaled so its longest side is 1). With
+    ``truths`` (synthetic sequences) both are also compared with the
+    generator's noise-free points at that time, and the scan itself with them
+    (the noise floor).
+    """
+    started = time.perf_counter()
+    arrays = read_npz(aligned)
+    count = len(times)
+    if count < 3:
+        raise ValueError(f"times: leave-one-out needs ≥ 3 scans, received {count}")
+    if len(transports) != count - 2:
+        raise ValueError(
+            f"transports: expected {count - 2} (one per interior scan), received {len(transports)}"
+        )
+    clouds = [arrays[f"points_{index:03d}"] for index in range(count)]
+    everything = np.concatenate(clouds)
+    extent = float(np.max(everything.max(axis=0) - everything.min(axis=0)))
+    scale = 1.0 / extent
+    transforms = [
+        np.asarray(scan["transform"])
+        for scan in json.loads(Path(align_summary).read_text(encoding="utf-8"))["scans"]
+    ]
+    transport_settings = TransportSettings(**settings)
+    baseline_settings = dataclasses.replace(transport_settings, prealign="none")
+    progress = Progress("leave-one-out reconstructions", count - 2)
+    records, picture_rows = [], []
+    for index in range(1, count - 1):
+        t = (times[index] - times[index - 1]) / (times[index + 1] - times[index - 1])
+        segmentwise = interpolate(PointPairs.from_arrays(read_npz(transports[index - 1])), t)
+        whole, _ = transport_matches(
+            clouds[index - 1],
+            clouds[index + 1],
+            [MatchProblem(np.arange(len(clouds[index - 1])), np.arange(len(clouds[index + 1])))],
+            baseline_settings,
+            threads,
+        )
+        baseline = interpolate(whole, t)
+        scan = clouds[index]
+        record = {
+            "scan": index,
+            "from": [index - 1, index + 1],
+            "t": t,
+            "points": {
+                "scan": len(scan),
+                "segmentwise": len(segmentwise),
+                "baseline": len(baseline),
+            },
+            "segmentwise": nearest_neighbour_statistics(segmentwise, scan, scale),
+            "baseline": nearest_neighbour_statistics(baseline, scan, scale),
+        }
+        if truths is not None:
+            truth = read_npz(truths[index])
+            exact = _in_aligned_frame(
+                truth["true_points"], truth["displacement"], transforms[index]
+            )
+            record["exact_surface"] = {
+                "segmentwise": nearest_neighbour_statistics(segmentwise, exact, scale),
+                "baseline": nearest_neighbour_statistics(baseline, exact, scale),
+                "scan": nearest_neighbour_statistics(scan, exact, scale),
+            }
+        records.append(record)
+        picture_rows.append(
+            (
+                scan,
+                segmentwise,
+                nearest_distances(segmentwise, scan),
+                baseline,
+                nearest_distances(baseline, scan),
+            )
+        )
+        progress.step(
+            index,
+            f"(scan {index}: mean distance segment-wise "
+            f"{record['segmentwise']['reconstruction_to_reference']['mean']:.3g}, baseline "
+            f"{record['baseline']['reconstruction_to_reference']['mean']:.3g})",
+        )
+    better = all(
+        r["segmentwise"][d]["mean"] < r["baseline"][d]["mean"]
+        for r in records
+        for d in ("reconstruction_to_reference", "reference_to_reconstruction")
+    )
+    write_json(
+        output_summary,
+        {
+            "unit_cube_scale": scale,
+            "solver": transport_settings.solver,
+            "prealign": transport_settings.prealign,
+            "baseline": "one transport over the whole clouds on the raw kNN support "
+            "(thesis Fig. 4.3)",
+            "segmentwise_better_on_both_distances": better,
+            "reconstructions": records,
+            "summary": _pooled(records),
+        },
+    )
+    write_png(output_picture, evaluation_figure(picture_rows, up_axis))
+    stage_logger().info(
+        "%d reconstructions in %.2f s; segment-wise better than the baseline on both distances: %s",
+        len(records),
+        time.perf_counter() - started,
+        better,
+    )
+
+
+def _in_aligned_frame(points, displacement, transform):
+    """Truth points (plant frame) → as scanned (displacement) → aligned (the align transform)."""
+    observed = points @ displacement[:3, :3].T + displacement[:3, 3]
+    return observed @ transform[:3, :3].T + transform[:3, 3]
+
+
+def _pooled(records):
+    """Means over the reconstructions of each method's mean distances, both ways."""
+    pooled = {}
+    for method in ("segmentwise", "baseline"):
+        pooled[method] = {
+            direction: float(np.mean([r[method][direction]["mean"] for r in records]))
+            for direction in ("reconstruction_to_reference", "reference_to_reconstruction")
+        }
+    return pooled

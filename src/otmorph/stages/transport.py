@@ -1,0 +1,199 @@
+"""Transport stages: point pairs per scan pair (ot_solve) and the animation frames."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from otmorph.io.artifacts import read_npz, write_json, write_npz
+from otmorph.io.segmentation import segmentation_from_arrays
+from otmorph.plants.interpolate import PointPairs, frame_schedule, interpolate
+from otmorph.plants.segment_transport import MatchProblem, TransportSettings, transport_matches
+from otmorph.render.segmentation_figure import segment_colors
+from otmorph.stages.logs import Progress, stage_logger
+
+
+def match_problems(
+    segment_p: dict, segment_q: dict, summary: dict, virtual: dict, decay_mode: str
+) -> list[MatchProblem]:
+    """The transport problem of every match of a ``hierarchy_match`` artifact, in order."""
+    segmentation_p = segmentation_from_arrays(segment_p)
+    segmentation_q = segmentation_from_arrays(segment_q)
+
+    def members(segmentation, segments):
+        return np.concatenate(
+            [segmentation.members(s) for s in segments] or [np.zeros(0, dtype=np.int64)]
+        ).astype(np.int64)
+
+    problems = []
+    for number, match in enumerate(summary["matches"]):
+        if match["kind"] == "growth":
+            problems.append(
+                MatchProblem(
+                    virtual[f"growth_{number:03d}_source"],
+                    members(segmentation_q, match["target_segments"]),
+                )
+            )
+        elif match["kind"] == "decay":
+            problems.append(
+                MatchProblem(
+                    virtual[f"decay_{number:03d}_source"],
+                    np.zeros(0, dtype=np.int64),
+                    decay_target=virtual[f"decay_{number:03d}_target"],
+                    fade=decay_mode == "fade",
+                )
+            )
+        else:
+            problems.append(
+                MatchProblem(
+                    members(segmentation_p, match["source_segments"]),
+                    members(segmentation_q, match["target_segments"]),
+                )
+            )
+    return problems
+
+
+def solve_pair(
+    segment_p: str | Path,
+    segment_q: str | Path,
+    match_arrays: str | Path,
+    match_summary: str | Path,
+    settings: dict,
+    decay_mode: str,
+    threads: int,
+    output_arrays: str | Path,
+    output_summary: str | Path,
+) -> None:
+    """ot_solve: the point pairs of every matched segment pair of one scan pair.
+
+    Writes the :class:`PointPairs` arrays to ``output_arrays`` and, per
+    match, sizes, solver figures and pair count to ``output_summary``.
+    Sinkhorn runs that stop above their tolerance are counted there and
+    logged with their figures.
+    """
+    arrays_p, arrays_q = read_npz(segment_p), read_npz(segment_q)
+    summary = json.loads(Path(match_summary).read_text(encoding="utf-8"))
+    problems = match_problems(arrays_p, arrays_q, summary, read_npz(match_arrays), decay_mode)
+    transport_settings = TransportSettings(**settings)
+    logger = stage_logger()
+    progress = Progress(f"transport pair {summary['pair']}", len(problems))
+    finished = []
+
+    def on_done(number, record):
+        finished.append(number)
+        detail = f"(match {number}: {record['sizes'][0]} → {record['sizes'][1]} points"
+        if "iterations" in record:
+            detail += f", {record['iterations']} iterations, error {record['marginal_error']:.2g}"
+        progress.step(len(finished), detail + f", {record['seconds']:.2f} s)")
+        if record.get("warning"):
+            logger.warning("match %d: %s", number, record["warning"])
+
+    pairs, records = transport_matches(
+        arrays_p["points"], arrays_q["points"], problems, transport_settings, threads, on_done
+    )
+    for record, match in zip(records, summary["matches"], strict=True):
+        record.pop("seconds")
+        record["kind"] = match["kind"]
+    not_converged = [r["match"] for r in records if r.get("converged") is False]
+    write_npz(output_arrays, pairs.arrays())
+    write_json(
+        output_summary,
+        {
+            "pair": summary["pair"],
+            "solver": transport_settings.solver,
+            "pairs": len(pairs),
+            "points": [len(arrays_p["points"]), len(arrays_q["points"])],
+            "not_converged": not_converged,
+            "matches": records,
+        },
+    )
+    if not_converged:
+        logger.warning(
+            "%d of %d Sinkhorn problems stopped above tolerance %g: matches %s",
+            len(not_converged),
+            len(records),
+            transport_settings.tolerance,
+            not_converged,
+        )
+
+
+def write_frames(
+    transports: list[str | Path],
+    scan_arrays: list[str | Path],
+    times: list[float],
+    frames_per_time_unit: float,
+    output_arrays: str | Path,
+    output_summary: str | Path,
+) -> None:
+    """The animation frames of a sequence: positions, colours and labels per frame.
+
+    Frame f gets ``positions_FFFF`` (k, 3) float32, ``colors_FFFF`` (k, 3)
+    float32 in [0, 1] (the scans' colours blended along each pair, or the
+    match's colour when the scans have none), ``labels_FFFF`` (k,) int64 (the
+    match number) and ``opacity_FFFF`` (k,) float32 (1, falling to 0 over an
+    interval for pairs that fade). The summary lists each frame's time,
+    interval, local t and point count: one fixed count per scan interval.
+    """
+    if len(transports) != len(times) - 1:
+        raise ValueError(
+            f"transports: expected {len(times) - 1} (one per scan interval), "
+            f"received {len(transports)}"
+        )
+    started = time.perf_counter()
+    schedule = frame_schedule(times, frames_per_time_unit)
+    colors = [read_npz(path).get("colors") for path in scan_arrays]
+    progress = Progress("frames", len(schedule))
+    arrays: dict[str, np.ndarray] = {}
+    intervals = []
+    for interval, path in enumerate(transports):
+        pairs = PointPairs.from_arrays(read_npz(path))
+        start_color, end_color = _pair_colors(pairs, colors[interval], colors[interval + 1])
+        intervals.append({"interval": interval, "points": len(pairs)})
+        for frame in (f for f in schedule if f.interval == interval):
+            key = f"{frame.number:04d}"
+            arrays[f"positions_{key}"] = interpolate(pairs, frame.t).astype(np.float32)
+            arrays[f"colors_{key}"] = ((1 - frame.t) * start_color + frame.t * end_color).astype(
+                np.float32
+            )
+            arrays[f"labels_{key}"] = pairs.match
+            arrays[f"opacity_{key}"] = np.where(pairs.fade, 1.0 - frame.t, 1.0).astype(np.float32)
+            progress.step(frame.number + 1)
+    write_npz(output_arrays, arrays)
+    write_json(
+        output_summary,
+        {
+            "frames_per_time_unit": frames_per_time_unit,
+            "intervals": intervals,
+            "frames": [
+                {
+                    "frame": f.number,
+                    "time": f.time,
+                    "interval": f.interval,
+                    "t": f.t,
+                    "points": intervals[f.interval]["points"],
+                }
+                for f in schedule
+            ],
+        },
+    )
+    stage_logger().info(
+        "%d frames of %s points in %.2f s",
+        len(schedule),
+        [i["points"] for i in intervals],
+        time.perf_counter() - started,
+    )
+
+
+def _pair_colors(pairs: PointPairs, colors_p, colors_q):
+    """Start and end colours (k, 3): the scans' own, or one colour per match."""
+    if colors_p is not None and colors_q is not None:
+        start = np.asarray(colors_p, dtype=np.float64)[pairs.source_point]
+        end = np.asarray(colors_q, dtype=np.float64)[np.maximum(pairs.target_point, 0)]
+        end = np.where((pairs.target_point < 0)[:, None], start, end)
+        return start, end
+    palette = segment_colors(int(pairs.match.max(initial=-1)) + 1)
+    color = palette[pairs.match] if len(pairs) else np.zeros((0, 3))
+    return color, color

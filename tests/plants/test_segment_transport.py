@@ -1,0 +1,86 @@
+"""Transport within matched segments: coverage, pair counts, decay, thread independence."""
+
+import numpy as np
+import pytest
+
+from otmorph.plants.segment_transport import MatchProblem, TransportSettings, transport_matches
+
+
+def _scans(rng):
+    """P: a stem (0–199) and a leaf (200–299); Q: the stem grown, the leaf moved, a new leaf."""
+    stem_p = np.column_stack([rng.normal(0, 0.02, (200, 2)), np.linspace(0, 1, 200)])
+    leaf_p = np.column_stack(
+        [np.linspace(0, 0.4, 100), rng.normal(0, 0.02, (100, 1)), np.full(100, 0.8)]
+    )
+    stem_q = np.column_stack([rng.normal(0, 0.02, (260, 2)), np.linspace(0, 1.2, 260)])
+    leaf_q = leaf_p[rng.permutation(100)][:90] + np.array([0.0, 0.0, 0.1])
+    new_q = np.column_stack([np.full(80, 0.0), np.linspace(0, -0.4, 80), np.full(80, 1.1)])
+    return np.concatenate([stem_p, leaf_p]), np.concatenate([stem_q, leaf_q, new_q])
+
+
+def _problems(points_p):
+    return [
+        MatchProblem(np.arange(200), np.arange(260)),
+        MatchProblem(np.arange(200, 300), np.arange(260, 350)),
+        MatchProblem(np.arange(180, 200).repeat(2), np.arange(350, 430)),  # growth
+    ]
+
+
+@pytest.mark.parametrize("solver", ["network_simplex", "sinkhorn"])
+def test_every_point_is_used_and_pairs_stay_in_their_match(rng, solver):
+    points_p, points_q = _scans(rng)
+    problems = _problems(points_p)
+    pairs, records = transport_matches(
+        points_p, points_q, problems, TransportSettings(solver=solver)
+    )
+    assert set(pairs.source_point) == set(range(300))
+    assert set(pairs.target_point) == set(range(430))
+    for number, problem in enumerate(problems):
+        mine = pairs.match == number
+        assert set(pairs.source_point[mine]) <= set(problem.source_points)
+        assert set(pairs.target_point[mine]) == set(problem.target_points)
+        assert mine.sum() <= len(problem.source_points) + len(problem.target_points)
+        assert records[number]["pairs"] == mine.sum()
+    np.testing.assert_array_equal(pairs.start, points_p[pairs.source_point])
+    np.testing.assert_array_equal(pairs.end, points_q[pairs.target_point])
+    if solver == "sinkhorn":
+        assert all(record["converged"] for record in records)
+
+
+def test_a_lost_segment_moves_point_by_point_to_its_virtual_target(rng):
+    points_p, points_q = _scans(rng)
+    target = points_p[200:300].copy()
+    target[:, 2] = 0.0
+    problems = [
+        MatchProblem(np.arange(200), np.arange(260)),
+        MatchProblem(np.arange(200, 300), np.zeros(0, dtype=np.int64), target, fade=True),
+    ]
+    pairs, _ = transport_matches(points_p, points_q, problems, TransportSettings())
+    lost = pairs.match == 1
+    np.testing.assert_array_equal(pairs.source_point[lost], np.arange(200, 300))
+    np.testing.assert_array_equal(pairs.end[lost], target)
+    assert (pairs.target_point[lost] == -1).all() and pairs.fade[lost].all()
+    assert not pairs.fade[~lost].any()
+
+
+def test_the_result_does_not_depend_on_the_thread_count(rng):
+    points_p, points_q = _scans(rng)
+    one, _ = transport_matches(points_p, points_q, _problems(points_p), TransportSettings(), 1)
+    two, _ = transport_matches(points_p, points_q, _problems(points_p), TransportSettings(), 3)
+    for name, value in one.arrays().items():
+        np.testing.assert_array_equal(getattr(two, name), value)
+
+
+def test_bad_problems_are_refused(rng):
+    points_p, points_q = _scans(rng)
+    with pytest.raises(ValueError, match="match 0: the target side holds no points"):
+        transport_matches(
+            points_p,
+            points_q,
+            [MatchProblem(np.arange(5), np.zeros(0, dtype=np.int64))],
+            TransportSettings(),
+        )
+    with pytest.raises(ValueError, match="solver"):
+        TransportSettings(solver="simplex")
+    with pytest.raises(ValueError, match="threads"):
+        transport_matches(points_p, points_q, [], TransportSettings(), threads=0)
