@@ -173,14 +173,14 @@ weights = np.full(COUNT, 1.0 / COUNT)
 cost = ot.dist(x, y)
 # timed
 plan, log = ot.sinkhorn(weights, weights, cost, epsilon, method="sinkhorn_log",
-                        stopThr=1e-3, numItermax=20000, log=True)
+                        stopThr=1e-3, numItermax=5000, log=True)
 error = np.abs(plan.sum(1) - weights).sum() + np.abs(plan.sum(0) - weights).sum()
 FIGURES = {"iterations": log["niter"], "marginal error": f"{error:.1e}",
            "cost": f"{float(np.sum(plan * cost)):.6g}"}
 """
 )
-CASES["POT dense ot.sinkhorn (log) helix 3,000 × 3,000, same ε"] = "COUNT = 3000\n" + _DENSE
-CASES["  sparse_sinkhorn, same points"] = "COUNT = 3000\nMAX_ITER = 50000\n" + _SINKHORN
+CASES["POT dense ot.sinkhorn (log) helix 2,000 × 2,000, same ε"] = "COUNT = 2000\n" + _DENSE
+CASES["  sparse_sinkhorn, same points"] = "COUNT = 2000\nMAX_ITER = 50000\n" + _SINKHORN
 
 # A whole pair of the synthetic "large" preset: about 77k → 326k points, segmentation of
 # both scans (no labels), matching, and transport within the matched segments (2 threads).
