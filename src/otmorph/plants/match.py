@@ -10,7 +10,8 @@
   least 1 % — unless that child is closer to one of P's children than the
   merged groups are to each other (then it is a child correspondence, not a
   piece of a split segment; this guard is ours) — and the remaining children
-  are matched by optimal transport over their pairwise d_w: the pairing
+  are matched by optimal transport over their pairwise d_w (for geometric
+  segmentations, d_w between the children's subtrees): the pairing
   with the least total distance (an assignment; with equal counts the same
   as OT between uniform masses). Children left over on the larger side grew
   (in Q) or were lost (in P). The new matches are processed in turn.
@@ -220,7 +221,7 @@ class _Matcher:
             if not children_p and not children_q:
                 continue
             costs = np.array(
-                [[self.distance((p,), (q,)) or 0.0 for q in children_q] for p in children_p]
+                [[self._child_cost(p, q) for q in children_q] for p in children_p]
             ).reshape(len(children_p), len(children_q))
             # The pairing with the least total d_w; children left over on the larger side
             # grew (Q) or were lost (P), with their subtrees.
@@ -243,6 +244,20 @@ class _Matcher:
                 assigned[1].add(q)
                 pending.append(([p], [q]))
         return self._rescue(matches) if self.rescue_factor > 0 else matches
+
+    def _child_cost(self, p: int, q: int) -> float:
+        """d_w between two children: of their subtrees for geometric segmentations.
+
+        Two geometric segmentations cut a growing stem at different depths (a
+        new branch splits it), so a child is compared with everything above it;
+        the synthetic seedling's upper stem then pairs with the upper stem, not
+        with a leaf beside it (leave-one-out error of scan 1: 0.043 → 0.010
+        scan → reconstruction). Labelled parts are stable and compared alone
+        (with subtrees, 2 of 115 inconsistent-label pairs went wrong, else 0).
+        """
+        if self.merge:
+            return self.distance(self.subtree(0, p), self.subtree(1, q)) or 0.0
+        return self.distance((p,), (q,)) or 0.0
 
     def _rescue(self, matches: list[SegmentMatch]) -> list[SegmentMatch]:
         """Pair left-over decay and growth segments that are close after all.
