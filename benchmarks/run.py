@@ -137,18 +137,38 @@ for _count, _max_iter in ((10000, 50000), (30000, 50000), (100000, 8000)):
     CASES[f"  sparse_network_simplex helix {_count:,}"] = f"COUNT = {_count}\n" + _SPARSE_EXACT
 
 # One iteration's memory traffic at 330k points: two CSR products (data, 32-bit indices,
-# gathered vector entries) and the row pointers, against a numpy copy of 512 MiB.
-CASES["sparse_sinkhorn helix 330,000: 200 iterations (per-iteration cost)"] = (
-    "COUNT = 330000\nMAX_ITER = 200\n"
-    + _SINKHORN
+# gathered vector entries) and the row pointers, against a numpy copy of 512 MiB. The
+# per-iteration time is the difference of a 400- and a 100-iteration run on one prebuilt
+# (Z-ordered, feasible) support, so set-up does not count.
+_PER_ITERATION = (
+    "COUNT = 330000\n"
+    + _HELIX
     + """
-edges = result.diagnostics["support_edges"]
-per_iteration = SECONDS_SO_FAR() / result.iterations
+import time
+import warnings
+from otmorph.transport import knn_support, sparse_sinkhorn
+from otmorph.transport._support import morton_order
+warnings.simplefilter("ignore")
+low, high = np.minimum(x.min(0), y.min(0)), np.maximum(x.max(0), y.max(0))
+x, y = x[morton_order(x, low, high)], y[morton_order(y, low, high)]
+support = knn_support(x, y, 15)
+# timed
+began = time.perf_counter()
+sparse_sinkhorn(x, y, support=support, max_iter=100, threads=THREADS)
+middle = time.perf_counter()
+sparse_sinkhorn(x, y, support=support, max_iter=400, threads=THREADS)
+per_iteration = (time.perf_counter() - middle - (middle - began)) / 300
+edges = len(support.rows)
 traffic = 2 * edges * (8 + 4 + 8) + 2 * 4 * COUNT * 8
-FIGURES = {"edges": edges, "ms per iteration (incl. set-up)": f"{1000 * per_iteration:.1f}",
+FIGURES = {"edges": edges, "ms per iteration": f"{1000 * per_iteration:.1f}",
+           "MB moved per iteration": f"{traffic / 1e6:.0f}",
            "GB/s effective": f"{traffic / per_iteration / 1e9:.2f}"}
 """
 )
+for _threads in (1, 2):
+    CASES[f"sparse_sinkhorn helix 330,000: time per iteration, {_threads} thread(s)"] = (
+        f"THREADS = {_threads}\n" + _PER_ITERATION
+    )
 CASES["numpy copy of 512 MiB (memory bandwidth reference)"] = """
 import numpy as np
 source = np.ones(64 * 2**20)
@@ -161,7 +181,10 @@ FIGURES = {"GB/s (read + write)": f"{10 * 2 * source.nbytes / SECONDS_SO_FAR() /
 """
 
 # POT's dense log-domain Sinkhorn on the complete cost matrix, beside ours on the sparse
-# support, same ε (0.1 × the median support edge cost): where a dense matrix still fits.
+# support, same ε (0.1 × the median support edge cost). At this ε POT's dense iterations
+# are far too slow to converge (its ε-scaling variant did not finish 1,000 points in
+# 300 s), so it runs 50 iterations for the per-iteration cost; the costs are compared
+# with the exact dense optimum (POT's emd2, not timed).
 _DENSE = (
     _HELIX
     + """
@@ -171,16 +194,31 @@ support = knn_support(x, y, 15)
 epsilon = 0.1 * float(np.median(support.costs[support.costs > 0]))
 weights = np.full(COUNT, 1.0 / COUNT)
 cost = ot.dist(x, y)
+exact = ot.emd2(weights, weights, cost, numItermax=10**8)
 # timed
 plan, log = ot.sinkhorn(weights, weights, cost, epsilon, method="sinkhorn_log",
-                        stopThr=1e-3, numItermax=5000, log=True)
+                        stopThr=0.0, numItermax=50, log=True, warn=False)
 error = np.abs(plan.sum(1) - weights).sum() + np.abs(plan.sum(0) - weights).sum()
-FIGURES = {"iterations": log["niter"], "marginal error": f"{error:.1e}",
-           "cost": f"{float(np.sum(plan * cost)):.6g}"}
+FIGURES = {"iterations": 50, "ms per iteration": f"{1000 * SECONDS_SO_FAR() / 50:.1f}",
+           "marginal error": f"{error:.1e}",
+           "cost / exact dense": f"{np.sum(plan * cost) / exact:.4f}"}
 """
 )
-CASES["POT dense ot.sinkhorn (log) helix 2,000 × 2,000, same ε"] = "COUNT = 2000\n" + _DENSE
-CASES["  sparse_sinkhorn, same points"] = "COUNT = 2000\nMAX_ITER = 50000\n" + _SINKHORN
+CASES["POT dense ot.sinkhorn (log) helix 2,000 × 2,000, same ε, 50 iterations"] = (
+    "COUNT = 2000\n" + _DENSE
+)
+CASES["  sparse_sinkhorn, same points, to tol 1e-3"] = (
+    "COUNT = 2000\nMAX_ITER = 50000\n"
+    + _SINKHORN.replace(
+        "# timed",
+        "import ot\nuniform = np.full(COUNT, 1 / COUNT)\n"
+        "exact = ot.emd2(uniform, uniform, ot.dist(x, y))\n# timed",
+    )
+    + """
+FIGURES["ms per iteration"] = f"{1000 * SECONDS_SO_FAR() / result.iterations:.2f}"
+FIGURES["cost / exact dense"] = f"{result.cost / exact:.4f}"
+"""
+)
 
 # A whole pair of the synthetic "large" preset: about 77k → 326k points, segmentation of
 # both scans (no labels), matching, and transport within the matched segments (2 threads).

@@ -117,9 +117,14 @@ def transport_matches(
     if threads < 1:
         raise ValueError(f"threads: expected ≥ 1, received {threads}")
 
+    # One problem alone (the evaluation's whole-cloud baseline) gets the threads itself.
+    inner_threads = threads if len(problems) == 1 else 1
+
     def solve(number: int):
         started = time.perf_counter()
-        pairs, record = _solve_one(points_p, points_q, problems[number], settings, number)
+        pairs, record = _solve_one(
+            points_p, points_q, problems[number], settings, number, inner_threads
+        )
         record["seconds"] = time.perf_counter() - started
         if on_done is not None:
             on_done(number, record)
@@ -130,7 +135,7 @@ def transport_matches(
     return PointPairs.concatenate([pairs for pairs, _ in results]), [r for _, r in results]
 
 
-def _solve_one(points_p, points_q, problem: MatchProblem, settings, number):
+def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, threads):
     source = np.asarray(problem.source_points, dtype=np.int64)
     target = np.asarray(problem.target_points, dtype=np.int64)
     if len(source) == 0:
@@ -170,6 +175,7 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number):
                 epsilon_factor=settings.epsilon_factor,
                 tol=settings.tolerance,
                 max_iter=settings.max_iterations,
+                threads=threads,
             )
         record.update(
             cost=result.cost,
