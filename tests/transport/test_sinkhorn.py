@@ -126,3 +126,15 @@ def test_non_uniform_masses_keep_the_input_order(rng):
     coo = result.plan.tocoo()
     heavy = coo.data > 0.5 * coo.data.max()
     assert np.linalg.norm(x[coo.row[heavy]] - y[coo.col[heavy]], axis=1).max() < 0.5
+
+
+def test_threads_do_not_change_the_result(rng, monkeypatch):
+    from otmorph.transport import _sinkhorn
+
+    monkeypatch.setattr(_sinkhorn, "PARALLEL_EDGES", 0)  # thread even a small support
+    x, y = _helix(rng, 400)
+    alone, threaded = sparse_sinkhorn(x, y), sparse_sinkhorn(x, y, threads=3)
+    assert alone.iterations == threaded.iterations
+    np.testing.assert_array_equal(alone.plan.toarray(), threaded.plan.toarray())
+    with pytest.raises(ValueError, match="threads"):
+        sparse_sinkhorn(x, y, threads=0)
