@@ -63,12 +63,23 @@ def test_a_lost_segment_moves_point_by_point_to_its_virtual_target(rng):
     assert not pairs.fade[~lost].any()
 
 
-def test_the_result_does_not_depend_on_the_thread_count(rng):
+@pytest.mark.parametrize("solver", ["network_simplex", "sinkhorn"])
+def test_the_result_does_not_depend_on_the_thread_count(rng, solver):
     points_p, points_q = _scans(rng)
-    one, _ = transport_matches(points_p, points_q, _problems(points_p), TransportSettings(), 1)
-    two, _ = transport_matches(points_p, points_q, _problems(points_p), TransportSettings(), 3)
+    # few iterations, so that Sinkhorn stops early and each record carries its message
+    settings = TransportSettings(solver=solver, max_iterations=30)
+    one, records_one = transport_matches(points_p, points_q, _problems(points_p), settings, 1)
+    two, records_two = transport_matches(points_p, points_q, _problems(points_p), settings, 3)
     for name, value in one.arrays().items():
         np.testing.assert_array_equal(getattr(two, name), value)
+    for first, second in zip(records_one, records_two, strict=True):
+        first.pop("seconds"), second.pop("seconds")
+        assert first == second
+    if solver == "sinkhorn":
+        assert all(
+            not r["converged"] and r["warning"].startswith("sparse Sinkhorn did not converge")
+            for r in records_one
+        )
 
 
 def test_bad_problems_are_refused(rng):

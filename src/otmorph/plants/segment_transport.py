@@ -23,7 +23,6 @@ scans 0 → 1). The pairs keep the original positions.
 from __future__ import annotations
 
 import time
-import warnings
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -31,7 +30,6 @@ import numpy as np
 
 from otmorph.plants.interpolate import PointPairs
 from otmorph.transport import (
-    SinkhornNotConvergedWarning,
     round_plan,
     sparse_network_simplex,
     sparse_sinkhorn,
@@ -166,17 +164,16 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
         record.update(result.diagnostics)
         record.update(cost=result.cost, marginal_error=result.marginal_error)
     else:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", SinkhornNotConvergedWarning)
-            result = sparse_sinkhorn(
-                moved,
-                y,
-                k=settings.k,
-                epsilon_factor=settings.epsilon_factor,
-                tol=settings.tolerance,
-                max_iter=settings.max_iterations,
-                threads=threads,
-            )
+        result = sparse_sinkhorn(
+            moved,
+            y,
+            k=settings.k,
+            epsilon_factor=settings.epsilon_factor,
+            tol=settings.tolerance,
+            max_iter=settings.max_iterations,
+            threads=threads,
+            warn=False,  # problems run on threads; the stage logs the message
+        )
         record.update(
             cost=result.cost,
             marginal_error=result.marginal_error,
@@ -185,7 +182,7 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
             epsilon=result.epsilon,
             support_edges=result.diagnostics["support_edges"],
             added_edges=result.diagnostics["added_edges"],
-            warning=str(caught[0].message) if caught else None,
+            warning=result.diagnostics.get("message"),
         )
     rounded = round_plan(result.plan)
     record["pairs"] = len(rounded.source)
@@ -208,8 +205,7 @@ def gaussian_prealignment(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     from ot.gaussian import bures_wasserstein_mapping
 
     mean_x, mean_y = x.mean(axis=0), y.mean(axis=0)
-    covariance_x = np.cov(x.T, bias=True).reshape(3, 3)
-    covariance_y = np.cov(y.T, bias=True).reshape(3, 3)
+    covariance_x, covariance_y = _covariance(x - mean_x), _covariance(y - mean_y)
     spread = max(np.trace(covariance_x), np.trace(covariance_y)) / 3
     if len(x) < 2 or len(y) < 2 or not spread > 0:
         return x - mean_x + mean_y
@@ -217,4 +213,11 @@ def gaussian_prealignment(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     linear, bias = bures_wasserstein_mapping(
         mean_x, mean_y, covariance_x + diagonal, covariance_y + diagonal
     )
-    return x @ np.asarray(linear) + np.asarray(bias).reshape(1, 3)
+    linear, bias = np.asarray(linear), np.asarray(bias).reshape(3)
+    # Written out instead of x @ A: no BLAS, so the bytes do not depend on its threads.
+    return x[:, :1] * linear[0] + x[:, 1:2] * linear[1] + x[:, 2:] * linear[2] + bias
+
+
+def _covariance(centred: np.ndarray) -> np.ndarray:
+    """(3, 3) population covariance of centred points, by numpy's pairwise sums (no BLAS)."""
+    return (centred[:, :, None] * centred[:, None, :]).mean(axis=0)

@@ -72,7 +72,9 @@ class SinkhornResult:
     epsilon : float
         The target ε.
     diagnostics : dict
-        Support sizes, ε stages, potentials' range.
+        Support sizes, ε stages, potentials' range, ``epsilon_reached`` (the
+        plan's ε: the target unless ``max_iter`` stopped an earlier stage) and,
+        when not converged, ``message``.
     """
 
     plan: sparse.csr_matrix
@@ -98,6 +100,7 @@ def sparse_sinkhorn(
     support: Support | None = None,
     epsilon_factor: float = 0.1,
     threads: int = 1,
+    warn: bool = True,
 ) -> SinkhornResult:
     """Entropic OT between two point clouds on the kNN support.
 
@@ -128,6 +131,9 @@ def sparse_sinkhorn(
     threads : int
         Threads for the sparse products of supports with ≥ 1M edges (the
         result does not depend on it).
+    warn : bool
+        Warn when not converged (callers on threads pass False and read
+        ``converged`` and ``message``: warning capture is not thread-safe).
 
     Raises
     ------
@@ -231,12 +237,15 @@ def sparse_sinkhorn(
     finally:
         if pool is not None:
             pool.shutdown()
-    values = np.exp((f[rows] + g[columns] - costs) / epsilon)
+    # Stopped before the last ε stage, the potentials belong to the stage reached: the
+    # plan is that stage's (at the target ε it would underflow and drop whole rows).
+    reached = stage_log[-1]["epsilon"]
+    values = np.exp((f[rows] + g[columns] - costs) / reached)
     plan = sparse.csr_matrix((values, (order_x[rows], order_y[columns])), shape=(n, m))
     marginal_error = _marginal_error(
-        f, g, costs, epsilon, rows, columns, by_column, row_starts, column_starts, a, b
+        f, g, costs, reached, rows, columns, by_column, row_starts, column_starts, a, b
     )
-    converged = marginal_error <= tol
+    converged = marginal_error <= tol and reached == epsilon
     diagnostics = {
         "support_edges": len(rows),
         "knn_edges": support.knn_edges,
@@ -245,15 +254,17 @@ def sparse_sinkhorn(
         "absorptions": absorptions,
         "potential_range": [float(min(f.min(), g.min())), float(max(f.max(), g.max()))],
         "max_edge_cost": float(costs.max()),
+        "epsilon_reached": float(reached),
     }
     if not converged:
-        warnings.warn(
+        diagnostics["message"] = (
             f"sparse Sinkhorn did not converge: marginal error {marginal_error:.3g} > tol "
-            f"{tol:g} after {iterations} iterations (ε = {epsilon:.3g}, {n} × {m} points, "
-            f"{len(rows)} edges); potentials span {diagnostics['potential_range']}",
-            SinkhornNotConvergedWarning,
-            stacklevel=2,
+            f"{tol:g} after {iterations} iterations (ε = {epsilon:.3g}, reached "
+            f"{reached:.3g}; {n} × {m} points, "
+            f"{len(rows)} edges); potentials span {diagnostics['potential_range']}"
         )
+        if warn:
+            warnings.warn(diagnostics["message"], SinkhornNotConvergedWarning, stacklevel=2)
     return SinkhornResult(
         plan,
         float(np.dot(values, costs)),
