@@ -227,6 +227,7 @@ import numpy as np
 from otmorph.plants.match import match_segments
 from otmorph.plants.segment import segment_thin_structures
 from otmorph.plants.segment_transport import MatchProblem, TransportSettings, transport_matches
+from otmorph.plants.virtual import growth_source
 from otmorph.synthetic.plants import PlantModel, synthetic_scan
 import time
 model = PlantModel([0.0, 1.0], preset="large", seed=1)
@@ -236,7 +237,7 @@ segmentations = [segment_thin_structures(c, voxel_fraction=0.02, min_segment_fra
                  for c in clouds]
 matches = match_segments(clouds[0], segmentations[0], clouds[1], segmentations[1], merge=True,
                          rescue_factor=2.0)
-started = time.perf_counter()
+ot_started = time.perf_counter()
 def members(segmentation, segments):
     return np.concatenate([segmentation.members(s) for s in segments]).astype(np.int64)
 problems = []
@@ -245,11 +246,13 @@ for match in matches:
         problems.append(MatchProblem(members(segmentations[0], match.source),
                                      members(segmentations[1], match.target)))
     elif match.kind == "growth":
-        anchor = members(segmentations[0], match.anchor) if match.anchor else np.arange(30)
-        problems.append(MatchProblem(anchor[:30], members(segmentations[1], match.target)))
+        target = members(segmentations[1], match.target)
+        anchor = members(segmentations[0], match.anchor)
+        problems.append(MatchProblem(growth_source(clouds[0], anchor, clouds[1][target], 30),
+                                     target))
 pairs, records = transport_matches(clouds[0], clouds[1], problems, TransportSettings(), 2)
 FIGURES = {"points": [len(c) for c in clouds], "problems": len(problems), "pairs": len(pairs),
-           "ot s": f"{time.perf_counter() - started:.1f}",
+           "ot s": f"{time.perf_counter() - ot_started:.1f}",
            "largest problem": max(max(r["sizes"]) for r in records)}
 """
 
@@ -278,10 +281,10 @@ from pathlib import Path
 work, TOMATO, PAINT_FULL = sys.argv[1], Path(sys.argv[2]), sys.argv[3]
 setup, timed = sys.stdin.read().split("# timed\\n")
 exec(compile(setup, "setup", "exec"))
-started = time.perf_counter()
-SECONDS_SO_FAR = lambda: time.perf_counter() - started
+_case_started = time.perf_counter()
+SECONDS_SO_FAR = lambda: time.perf_counter() - _case_started
 exec(compile(timed, "case", "exec"))
-elapsed = time.perf_counter() - started
+elapsed = time.perf_counter() - _case_started
 peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 figures = globals().get("FIGURES", {})
 print(json.dumps({"seconds": elapsed, "peak_mib": peak_mib, "figures": figures}, default=str))
