@@ -45,6 +45,7 @@ def test_goldens_cover_every_stage(default_run):
         "frames",
         "evaluation.json",
         "evaluation.png",
+        "stats",
     }
 
 
@@ -79,6 +80,27 @@ def test_paints_are_ingested(default_run):
         assert summary["slices"] == 6 and summary["slice_width"] == 96
         arrays = read_npz(default_run / f"results/paints/{paint}/ingest/flakes.npz")
         assert arrays["flakes"].shape == (6, 96, 96, 3)
+
+
+def test_paint_statistics_bundle(default_run):
+    from otmorph.io.images import read_image
+
+    for paint in ("brown", "blue", "flipflop"):
+        folder = default_run / f"results/paints/{paint}/stats"
+        stats = json.loads((folder / "stats.json").read_text())
+        rows = 6 * len(stats["levels"])
+        assert [level["width"] for level in stats["levels"]] == [96, 48, 24, 12, 6, 3, 1]
+        cdf = read_image(folder / "textures/cdf.exr")
+        assert cdf.shape == (rows, 50, 1) and (cdf[:, -1, 0] == 1.0).all()
+        assert read_image(folder / "textures/box_corners.exr").shape == (rows, 100, 3)
+        assert read_image(folder / "textures/inverse_cdf.exr").shape == (rows, 500, 1)
+        assert read_image(folder / "textures/random.exr").shape == (480, 480, 1)
+        assert len(stats["clusters_per_row"]) == rows and max(stats["clusters_per_row"]) <= 50
+        assert len(stats["fidelity"]) == 6
+        for entry in stats["fidelity"]:
+            # within a few times the noise floor of two halves of the same slice (measured
+            # 0.8–5.1×; the ci slices are small, 96 × 96)
+            assert entry["distance"] < 8 * entry["noise_floor"] + 1.0
 
 
 def test_a_second_run_has_nothing_to_do(default_run):

@@ -142,6 +142,15 @@ def paint_input(wildcards):
     return config["paints"][wildcards.paint]["path"]
 
 
+def paint_setting(name):
+    """An input function returning ``config["paints"][paint][name]``."""
+
+    def setting(wildcards):
+        return config["paints"][wildcards.paint][name]
+
+    return setting
+
+
 def final_outputs():
     outputs = []
     for sequence in config["plants"]:
@@ -158,7 +167,5 @@ def final_outputs():
         if len(indices) >= 3:
             outputs.append(f"results/plants/{sequence}/evaluation.json")
             outputs.append(f"results/plants/{sequence}/evaluation.png")
-    outputs += expand(
-        "results/paints/{paint}/ingest/paint.json", paint=config["paints"]
-    )
+    outputs += expand("results/paints/{paint}/stats/stats.json", paint=config["paints"])
     return outputs

@@ -219,6 +219,27 @@ properties:
       required: [path]
       properties:
         path: {type: string, minLength: 1}
+        statistics:
+          description: The statistical flake representation (thesis 2.4, 3.3.2).
+          type: object
+          additionalProperties: false
+          default: {}
+          properties:
+            max_clusters:
+              description: c_max, colour clusters per slice and mip level.
+              type: integer
+              minimum: 1
+              default: 50
+            inverse_cdf_steps:
+              description: Steps of the inverse CDF texture.
+              type: integer
+              minimum: 1
+              default: 500
+            random_size:
+              description: Side of the pseudo-random texture (repeat wrapping).
+              type: integer
+              minimum: 1
+              default: 480
   mixes:
     description: Mixes of two or more paints, with the weight vectors to realise.
     type: object
