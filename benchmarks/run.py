@@ -55,6 +55,16 @@ from otmorph.stages.ingest import ingest_paint
 # timed
 ingest_paint(PAINT_FULL, f"{work}/p.npz", f"{work}/p.json")
 """,
+    "paint statistics full: 68 slices 480×480, all mip levels, c_max 50, 2 processes": """
+from otmorph.io.paints import read_paint_directory
+from otmorph.paints.statistics import paint_statistics
+flakes = read_paint_directory(PAINT_FULL).flakes
+# timed
+statistics = paint_statistics(flakes, workers=2)
+size = statistics.nbytes()
+FIGURES = {"levels": len(statistics.sizes), "representation MB": f"{size / 1e6:.2f}",
+           "raw MB": f"{flakes.nbytes / 1e6:.1f}", "ratio": f"1:{flakes.nbytes / size:.0f}"}
+""",
 }
 
 # Segmentation and matching against points per scan: the last two scans of a synthetic

@@ -11,6 +11,7 @@ run_logged(
     paint_summary=snakemake.input.summary,
     settings=dict(snakemake.params.settings),
     seed=snakemake.params.seed,
+    threads=snakemake.threads,
     output_cdf=snakemake.output.cdf,
     output_inverse_cdf=snakemake.output.inverse_cdf,
     output_box_corners=snakemake.output.box_corners,

@@ -91,7 +91,7 @@ def test_blending_between_angle_steps(statistics, paint):
 
 
 def test_deterministic(paint, statistics):
-    again = paint_statistics(paint.flakes)
+    again = paint_statistics(paint.flakes, workers=2)  # and independent of the workers
     for name in ("cdf", "inverse_cdf", "box_corners", "random"):
         np.testing.assert_array_equal(getattr(again, name), getattr(statistics, name))
 

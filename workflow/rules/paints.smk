@@ -34,7 +34,7 @@ rule paint_stats:
         "results/logs/paints/{paint}/stats.log",
     conda:
         ENVIRONMENT
-    threads: 1
+    threads: 2
     resources:
         mem_mb=4000,
         runtime=30,

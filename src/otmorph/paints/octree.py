@@ -30,6 +30,7 @@ result is deterministic. Written by hand: no library implements this pruning.
 from __future__ import annotations
 
 import heapq
+import math
 from dataclasses import dataclass
 from itertools import pairwise
 
@@ -118,7 +119,9 @@ class _Octree:
         low = colors.min(axis=0)
         span = colors.max(axis=0) - low
         span = np.where(span > 0, span, 1.0)
-        self.span = span
+        self.minimum_sides = [
+            tuple((MINIMUM_SIDE_FRACTION * span / 2**level).tolist()) for level in range(depth + 1)
+        ]
         cells = np.minimum(((colors - low) / span * 2**depth).astype(np.int64), 2**depth - 1)
         codes = np.zeros(len(colors), dtype=np.int64)
         for bit in range(depth):
@@ -148,7 +151,12 @@ class _Octree:
         for index in range(len(leaf_codes)):
             level_nodes.append(
                 self._add(
-                    int(counts[index]), lows[index], highs[index], [], int(leaf_codes[index]), depth
+                    int(counts[index]),
+                    tuple(lows[index].tolist()),
+                    tuple(highs[index].tolist()),
+                    [],
+                    int(leaf_codes[index]),
+                    depth,
                 )
             )
         level_codes = leaf_codes
@@ -184,37 +192,43 @@ class _Octree:
 
     def disparity(self, node: int) -> float:
         """Mean absolute deviation of the 8 child densities; ∞ unless all children are leaves."""
-        densities = np.zeros(8)
-        for slot, child in enumerate(self.children[node]):
-            if not self.is_leaf(child):
-                return np.inf
-            cell_side = self.span / 2 ** self.level[child]
-            sides = np.maximum(
-                self.high[child] - self.low[child], MINIMUM_SIDE_FRACTION * cell_side
+        # Plain Python floats: these are 3-vectors, where numpy's call overhead dominates.
+        densities = []
+        for child in self.children[node]:
+            if self.children[child]:
+                return math.inf
+            floor = self.minimum_sides[self.level[child]]
+            low, high = self.low[child], self.high[child]
+            volume = (
+                max(high[0] - low[0], floor[0])
+                * max(high[1] - low[1], floor[1])
+                * max(high[2] - low[2], floor[2])
             )
-            densities[slot] = self.count[child] / float(np.prod(sides))
-        return float(np.abs(densities - densities.mean()).mean())
+            densities.append(self.count[child] / volume)
+        densities += [0.0] * (8 - len(densities))
+        mean = sum(densities) / 8.0
+        return sum(abs(value - mean) for value in densities) / 8.0
 
     def prune(self, max_leaves: int) -> None:
         heap = []
         for node in range(len(self.count)):
-            if not self.is_leaf(node):
+            if self.children[node]:
                 value = self.disparity(node)
-                if value < np.inf:
+                if value < math.inf:
                     heap.append((value, self.order_key[node], node))
         heapq.heapify(heap)
         while self.leaves > max_leaves and heap:
             _, _, node = heapq.heappop(heap)
             kids = self.children[node]
             self.count[node] = sum(self.count[kid] for kid in kids)
-            self.low[node] = np.min([self.low[kid] for kid in kids], axis=0)
-            self.high[node] = np.max([self.high[kid] for kid in kids], axis=0)
+            self.low[node] = tuple(min(self.low[kid][axis] for kid in kids) for axis in range(3))
+            self.high[node] = tuple(max(self.high[kid][axis] for kid in kids) for axis in range(3))
             self.children[node] = []
             self.leaves -= len(kids) - 1
             parent = self.parent[node]
             if parent >= 0:
                 value = self.disparity(parent)
-                if value < np.inf:
+                if value < math.inf:
                     heapq.heappush(heap, (value, self.order_key[parent], parent))
 
     def clusters(self, pixels: int) -> ColorClusters:

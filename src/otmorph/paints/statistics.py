@@ -18,6 +18,7 @@ slices first:
 
 from __future__ import annotations
 
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,6 +97,7 @@ def paint_statistics(
     random_size: int = RANDOM_SIZE,
     seed: int = 0,
     on_slice=None,
+    workers: int = 1,
 ) -> PaintStatistics:
     """Compute the representation of a flake BTF.
 
@@ -115,6 +117,9 @@ def paint_statistics(
         Seeds the random texture.
     on_slice : callable, optional
         Called with the number of slices done (progress).
+    workers : int
+        Processes clustering slices at once (slices are independent; the
+        result does not depend on it).
     """
     flakes = np.asarray(flakes)
     if flakes.ndim != 4 or flakes.shape[-1] != 3 or 0 in flakes.shape:
@@ -128,21 +133,23 @@ def paint_statistics(
             f"max_clusters, inverse_steps, random_size: expected ≥ 1, received "
             f"{max_clusters}, {inverse_steps}, {random_size}"
         )
+    if workers < 1:
+        raise ValueError(f"workers: expected ≥ 1, received {workers}")
+    if levels is not None and not 1 <= levels <= len(mip_levels(flakes[0])):
+        raise ValueError(f"levels: expected 1 … {len(mip_levels(flakes[0]))}, received {levels}")
+    jobs = [(image, max_clusters, levels) for image in flakes]
     per_slice = []
-    for index, image in enumerate(flakes):
-        pyramid = mip_levels(image)
-        if levels is not None:
-            if not 1 <= levels <= len(pyramid):
-                raise ValueError(f"levels: expected 1 … {len(pyramid)}, received {levels}")
-            pyramid = pyramid[:levels]
-        per_slice.append(
-            [
-                octree_clusters(linear_rgb_to_lab(level.reshape(-1, 3)), max_clusters)
-                for level in pyramid
-            ]
-        )
-        if on_slice is not None:
-            on_slice(index + 1)
+    if workers == 1:
+        for index, job in enumerate(jobs):
+            per_slice.append(_slice_clusters(job))
+            if on_slice is not None:
+                on_slice(index + 1)
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for index, result in enumerate(pool.map(_slice_clusters, jobs)):
+                per_slice.append(result)
+                if on_slice is not None:
+                    on_slice(index + 1)
     clusters = [list(level) for level in zip(*per_slice, strict=True)]
     sizes = [tuple(level.shape[:2]) for level in mip_levels(flakes[0])[: len(clusters)]]
     rows = [c for level in clusters for c in level]
@@ -167,6 +174,15 @@ def paint_statistics(
         OFFSETS.copy(),
         max_clusters,
     )
+
+
+def _slice_clusters(job) -> list[ColorClusters]:
+    """The clusters of every mip level of one slice (a picklable unit of work)."""
+    image, max_clusters, levels = job
+    pyramid = mip_levels(image)[:levels]
+    return [
+        octree_clusters(linear_rgb_to_lab(level.reshape(-1, 3)), max_clusters) for level in pyramid
+    ]
 
 
 def cluster_of(cdf_row: np.ndarray, values: np.ndarray) -> np.ndarray:

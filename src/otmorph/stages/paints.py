@@ -25,6 +25,7 @@ def compute_paint_statistics(
     paint_summary: str | Path,
     settings: dict,
     seed: int,
+    threads: int,
     output_cdf: str | Path,
     output_inverse_cdf: str | Path,
     output_box_corners: str | Path,
@@ -55,6 +56,7 @@ def compute_paint_statistics(
         random_size=settings["random_size"],
         seed=seed,
         on_slice=progress.every(max(1, slices // 10)),
+        workers=threads,
     )
     clustering_seconds = time.perf_counter() - started
     attributes = {
