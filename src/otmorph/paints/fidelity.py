@@ -11,17 +11,30 @@ LIGHTNESS_PERCENTILES = (5, 50, 95, 99)
 
 
 def sliced_wasserstein(first: np.ndarray, second: np.ndarray, seed: int = 0) -> float:
-    """Sliced W2 between two colour samples (k, 3) in CIELAB units (POT, fixed projections)."""
-    import ot
+    """Sliced W2 between two equal-size colour samples (k, 3), in CIELAB units.
 
-    return float(
-        ot.sliced_wasserstein_distance(
-            np.asarray(first, dtype=np.float64),
-            np.asarray(second, dtype=np.float64),
-            n_projections=PROJECTIONS,
-            seed=seed,
+    SW2² = mean over 64 seeded random directions θ of W2² of the projections,
+    and W2² between two equal-size 1-D samples is the mean squared difference
+    of their sorted values. Written out for equal sizes because POT's general
+    ``sliced_wasserstein_distance`` took 7.7 s at 115k points (this: ~0.5 s).
+    """
+    first, second = np.asarray(first, dtype=np.float64), np.asarray(second, dtype=np.float64)
+    if first.shape != second.shape or first.ndim != 2 or len(first) == 0:
+        raise ValueError(
+            f"first, second: expected two non-empty (k, d) samples of one size, received "
+            f"{first.shape} and {second.shape}"
         )
-    )
+    directions = np.random.default_rng([seed, 11]).normal(size=(PROJECTIONS, first.shape[1]))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    total = 0.0
+    for direction in directions:
+        # written-out projection (no BLAS: bytes independent of its threads)
+        projected = [
+            np.sort(sum(sample[:, axis] * direction[axis] for axis in range(sample.shape[1])))
+            for sample in (first, second)
+        ]
+        total += float(np.mean((projected[0] - projected[1]) ** 2))
+    return float(np.sqrt(total / PROJECTIONS))
 
 
 def slice_fidelity(original: np.ndarray, reconstructed: np.ndarray, seed: int = 0) -> dict:
