@@ -17,6 +17,7 @@ STAGES = (
     "ingest-scan",
     "ingest-sequence",
     "paint-ingest",
+    "paint-stats",
     "align",
     "segment",
     "hierarchy-match",
@@ -160,6 +161,24 @@ def test_stages_chain_and_match_the_workflow_bytes(tmp_path):
         tmp_path / "p.json",
     )
     assert read_json(tmp_path / "p.json")["slices"] == 6
+    _run(
+        "paint-stats",
+        tmp_path / "p.npz",
+        tmp_path / "p.json",
+        "--threads",
+        2,
+        "--output-directory",
+        tmp_path / "stats",
+    )
+    for name in ("cdf", "inverse_cdf", "box_corners", "random"):
+        assert (
+            sha256_file(tmp_path / f"stats/textures/{name}.exr")
+            == goldens[f"results/paints/brown/stats/textures/{name}.exr"]
+        )
+    assert (
+        sha256_file(tmp_path / "stats/stats.json")
+        == goldens["results/paints/brown/stats/stats.json"]
+    )
 
 
 def test_bad_input_exits_2_naming_the_file(tmp_path, capsys):

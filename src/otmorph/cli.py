@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from otmorph import __version__
 from otmorph.errors import OtmorphError
@@ -81,6 +82,29 @@ def _paint_ingest(arguments):
         "path": arguments.path,
         "output_arrays": arguments.output_arrays,
         "output_summary": arguments.output_summary,
+    }
+
+
+def _paint_stats(arguments):
+    from otmorph.stages.paints import compute_paint_statistics
+
+    folder = Path(arguments.output_directory)
+    return compute_paint_statistics, {
+        "flakes": arguments.flakes,
+        "paint_summary": arguments.summary,
+        "settings": {
+            "max_clusters": arguments.max_clusters,
+            "inverse_cdf_steps": arguments.inverse_cdf_steps,
+            "random_size": arguments.random_size,
+        },
+        "seed": arguments.seed,
+        "threads": arguments.threads,
+        **{
+            f"output_{name}": folder / "textures" / f"{name}.exr"
+            for name in ("cdf", "inverse_cdf", "box_corners", "random")
+        },
+        "output_summary": folder / "stats.json",
+        "output_picture": folder / "comparison.png",
     }
 
 
@@ -247,6 +271,21 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--output-arrays", required=True, help=".npz to write")
     command.add_argument("--output-summary", required=True, help=".json to write")
     command.set_defaults(stage=_paint_ingest)
+
+    command = commands.add_parser(
+        "paint-stats", help="statistical flake representation of an ingested paint"
+    )
+    command.add_argument("flakes", help="flakes.npz from paint-ingest")
+    command.add_argument("summary", help="paint.json from paint-ingest")
+    command.add_argument("--max-clusters", type=int, default=50, help="c_max")
+    command.add_argument("--inverse-cdf-steps", type=int, default=500)
+    command.add_argument("--random-size", type=int, default=480)
+    command.add_argument("--seed", type=int, default=0)
+    command.add_argument("--threads", type=int, default=1, help="worker processes")
+    command.add_argument(
+        "--output-directory", required=True, help="gets textures/*.exr, stats.json, comparison.png"
+    )
+    command.set_defaults(stage=_paint_stats)
 
     command = commands.add_parser(
         "align", help="align ingested scans of a sequence into the first one's frame (ICP)"
