@@ -140,25 +140,17 @@ class _Octree:
         lows = np.minimum.reduceat(sorted_colors, starts, axis=0)
         highs = np.maximum.reduceat(sorted_colors, starts, axis=0)
         # Nodes level by level, deepest first; each level's codes are the prefixes.
-        self.count: list[int] = []
-        self.low: list[np.ndarray] = []
-        self.high: list[np.ndarray] = []
-        self.children: list[list[int]] = []
-        self.parent: list[int] = []
-        self.order_key: list[int] = []
-        self.level: list[int] = []
-        level_nodes = []
-        for index in range(len(leaf_codes)):
-            level_nodes.append(
-                self._add(
-                    int(counts[index]),
-                    tuple(lows[index].tolist()),
-                    tuple(highs[index].tolist()),
-                    [],
-                    int(leaf_codes[index]),
-                    depth,
-                )
-            )
+        # The depth-d leaves are nodes 0 … L − 1, built in bulk (plain lists: the pruning
+        # touches them one at a time, where numpy's per-call overhead dominates).
+        leaf_count = len(leaf_codes)
+        self.count: list[int] = counts.tolist()
+        self.low: list = [tuple(row) for row in lows.tolist()]
+        self.high: list = [tuple(row) for row in highs.tolist()]
+        self.children: list[list[int]] = [[] for _ in range(leaf_count)]
+        self.parent: list[int] = [-1] * leaf_count
+        self.order_key: list[int] = leaf_codes.tolist()
+        self.level: list[int] = [depth] * leaf_count
+        level_nodes = list(range(leaf_count))
         level_codes = leaf_codes
         for level in range(depth - 1, -1, -1):
             prefixes = level_codes >> 3
