@@ -127,7 +127,9 @@ class _Octree:
         for bit in range(depth):
             for axis in range(3):
                 codes |= ((cells[:, axis] >> bit) & 1) << (3 * bit + axis)
-        order = np.argsort(codes, kind="stable")
+        # Any sort will do: the leaves and their contents do not depend on the order of
+        # equal codes (quicksort: 4 ms against the stable sort's 19 ms at 230k colours).
+        order = np.argsort(codes)
         codes, sorted_colors = codes[order], colors[order]
         starts = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])
         # the depth-d leaf of every input colour, for the labels
