@@ -61,3 +61,11 @@ def test_npz_keeps_zero_dimensional_and_non_contiguous_arrays(tmp_path):
     loaded = read_npz(tmp_path / "s.npz")
     assert loaded["scalar"].shape == () and int(loaded["scalar"]) == 7
     np.testing.assert_array_equal(loaded["view"], matrix[:, ::2])
+
+
+def test_artifacts_get_ordinary_permissions(tmp_path, monkeypatch):
+    from otmorph.io import artifacts
+
+    monkeypatch.setattr(artifacts, "_UMASK", 0o022)
+    artifacts.write_json(tmp_path / "a.json", {"x": 1})
+    assert (tmp_path / "a.json").stat().st_mode & 0o777 == 0o644  # not mkstemp's 0600

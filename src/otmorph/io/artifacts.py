@@ -32,6 +32,18 @@ from otmorph.errors import InputFileError
 _FIXED_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 
 
+def _read_umask() -> int:
+    """The process's umask (reading it means setting it; it is set straight back)."""
+    current = os.umask(0)
+    os.umask(current)
+    return current
+
+
+# Read once at import, while no other thread of ours writes files: reading it sets it
+# to 0 for an instant.
+_UMASK = _read_umask()
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
@@ -61,6 +73,9 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
         yield temporary_path
         with open(temporary_path, "rb+") as stream:
             os.fsync(stream.fileno())
+        # mkstemp creates the file readable by its owner only; give it the permissions
+        # an ordinary write would (0666 less the umask), so others can open the results.
+        os.chmod(temporary_path, 0o666 & ~_UMASK)
         os.replace(temporary_path, path)
     except BaseException:
         temporary_path.unlink(missing_ok=True)
