@@ -248,16 +248,14 @@ segmentations = [segment_thin_structures(c, voxel_fraction=0.02, min_segment_fra
 matches = match_segments(clouds[0], segmentations[0], clouds[1], segmentations[1], merge=True,
                          rescue_factor=2.0)
 ot_started = time.perf_counter()
-def members(segmentation, segments):
-    return np.concatenate([segmentation.members(s) for s in segments]).astype(np.int64)
 problems = []
 for match in matches:
     if match.kind == "matched":
-        problems.append(MatchProblem(members(segmentations[0], match.source),
-                                     members(segmentations[1], match.target)))
+        problems.append(MatchProblem(segmentations[0].group_members(match.source),
+                                     segmentations[1].group_members(match.target)))
     elif match.kind == "growth":
-        target = members(segmentations[1], match.target)
-        anchor = members(segmentations[0], match.anchor)
+        target = segmentations[1].group_members(match.target)
+        anchor = segmentations[0].group_members(match.anchor)
         problems.append(MatchProblem(growth_source(clouds[0], anchor, clouds[1][target], 30),
                                      target))
 pairs, records = transport_matches(clouds[0], clouds[1], problems, TransportSettings(), 2)

@@ -74,6 +74,12 @@ class Segmentation:
         """Indices of the points of ``segment``."""
         return np.flatnonzero(self.point_segments == segment)
 
+    def group_members(self, segments) -> np.ndarray:
+        """(k,) int64: the points of ``segments``, segment by segment in the given order."""
+        return np.concatenate(
+            [self.members(s) for s in segments] or [np.zeros(0, dtype=np.int64)]
+        ).astype(np.int64)
+
     def sizes(self) -> np.ndarray:
         return np.bincount(self.point_segments, minlength=self.count)
 

@@ -224,11 +224,9 @@ def match_pair(
             "anchor_segments": list(match.anchor),
         }
         if match.kind == "growth":
-            anchor = np.concatenate([segmentation_p.members(s) for s in match.anchor] or [[]])
-            grown = points_q[np.concatenate([segmentation_q.members(s) for s in match.target])]
-            source = growth_source(
-                points_p, anchor.astype(np.int64), grown, settings["growth_points"]
-            )
+            anchor = segmentation_p.group_members(match.anchor)
+            grown = points_q[segmentation_q.group_members(match.target)]
+            source = growth_source(points_p, anchor, grown, settings["growth_points"])
             virtual[f"growth_{number:03d}_source"] = source
             record["virtual"] = {
                 "side": "source",
@@ -236,7 +234,7 @@ def match_pair(
                 "from": "nearest points of the anchor segments in P",
             }
         elif match.kind == "decay":
-            source = np.concatenate([segmentation_p.members(s) for s in match.source])
+            source = segmentation_p.group_members(match.source)
             virtual[f"decay_{number:03d}_source"] = source
             virtual[f"decay_{number:03d}_target"] = decay_target(
                 points_p[source], floor, up_axis, settings["decay"]

@@ -23,18 +23,13 @@ def match_problems(
     segmentation_p = segmentation_from_arrays(segment_p)
     segmentation_q = segmentation_from_arrays(segment_q)
 
-    def members(segmentation, segments):
-        return np.concatenate(
-            [segmentation.members(s) for s in segments] or [np.zeros(0, dtype=np.int64)]
-        ).astype(np.int64)
-
     problems = []
     for number, match in enumerate(summary["matches"]):
         if match["kind"] == "growth":
             problems.append(
                 MatchProblem(
                     virtual[f"growth_{number:03d}_source"],
-                    members(segmentation_q, match["target_segments"]),
+                    segmentation_q.group_members(match["target_segments"]),
                 )
             )
         elif match["kind"] == "decay":
@@ -49,8 +44,8 @@ def match_problems(
         else:
             problems.append(
                 MatchProblem(
-                    members(segmentation_p, match["source_segments"]),
-                    members(segmentation_q, match["target_segments"]),
+                    segmentation_p.group_members(match["source_segments"]),
+                    segmentation_q.group_members(match["target_segments"]),
                 )
             )
     return problems
