@@ -62,15 +62,32 @@ def nearest_neighbour_statistics(
     """
     reconstruction = checked_points(reconstruction, "reconstruction")
     reference = checked_points(reference, "reference")
+    return distance_statistics(
+        nearest_distances(reconstruction, reference),
+        nearest_distances(reference, reconstruction),
+        scale,
+    )
+
+
+def distance_statistics(
+    forward: np.ndarray, backward: np.ndarray, scale: float = 1.0
+) -> dict[str, dict[str, float]]:
+    """:func:`nearest_neighbour_statistics` from distances already measured.
+
+    Parameters
+    ----------
+    forward : (k,) float64
+        Reconstruction → reference distances.
+    backward : (n,) float64
+        Reference → reconstruction distances.
+    scale : float
+        > 0.
+    """
     if not scale > 0:
         raise ValueError(f"scale: expected > 0, received {scale}")
     return {
-        "reconstruction_to_reference": _summary(
-            nearest_distances(reconstruction, reference) * scale
-        ),
-        "reference_to_reconstruction": _summary(
-            nearest_distances(reference, reconstruction) * scale
-        ),
+        "reconstruction_to_reference": _summary(np.asarray(forward) * scale),
+        "reference_to_reconstruction": _summary(np.asarray(backward) * scale),
     }
 
 

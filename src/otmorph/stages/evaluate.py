@@ -11,7 +11,11 @@ import numpy as np
 
 from otmorph.io.artifacts import read_npz, write_json
 from otmorph.io.images import write_png
-from otmorph.plants.evaluate import nearest_distances, nearest_neighbour_statistics
+from otmorph.plants.evaluate import (
+    distance_statistics,
+    nearest_distances,
+    nearest_neighbour_statistics,
+)
 from otmorph.plants.interpolate import PointPairs, interpolate
 from otmorph.plants.segment_transport import MatchProblem, TransportSettings, transport_matches
 from otmorph.render.evaluation_figure import evaluation_figure
@@ -77,6 +81,11 @@ def evaluate_sequence(
         )
         baseline = interpolate(whole, t)
         scan = clouds[index]
+        # reconstruction → scan distances serve the statistics and the picture
+        forward = {
+            name: nearest_distances(cloud, scan)
+            for name, cloud in (("segmentwise", segmentwise), ("baseline", baseline))
+        }
         record = {
             "scan": index,
             "from": [index - 1, index + 1],
@@ -86,8 +95,12 @@ def evaluate_sequence(
                 "segmentwise": len(segmentwise),
                 "baseline": len(baseline),
             },
-            "segmentwise": nearest_neighbour_statistics(segmentwise, scan, scale),
-            "baseline": nearest_neighbour_statistics(baseline, scan, scale),
+            "segmentwise": distance_statistics(
+                forward["segmentwise"], nearest_distances(scan, segmentwise), scale
+            ),
+            "baseline": distance_statistics(
+                forward["baseline"], nearest_distances(scan, baseline), scale
+            ),
         }
         if truths is not None:
             truth = read_npz(truths[index])
@@ -104,9 +117,9 @@ def evaluate_sequence(
             (
                 scan,
                 segmentwise,
-                nearest_distances(segmentwise, scan),
+                forward["segmentwise"],
                 baseline,
-                nearest_distances(baseline, scan),
+                forward["baseline"],
             )
         )
         progress.step(
