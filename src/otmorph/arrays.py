@@ -32,3 +32,31 @@ def checked_points(points, name: str, minimum: int = 1, dimensions: int | None =
     if not np.isfinite(points).all():
         raise ValueError(f"{name}: coordinates must be finite")
     return points
+
+
+def product_without_blas(values: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """``values @ matrix`` for a small inner dimension, written out term by term.
+
+    BLAS splits sums over threads and rounds differently with their number, so
+    artifacts computed through it would depend on the machine; the inner
+    dimension here is 3, where this costs nothing.
+
+    Parameters
+    ----------
+    values : (..., k) array
+    matrix : (k, j) or (k,) array
+    """
+    values, matrix = np.asarray(values, dtype=np.float64), np.asarray(matrix, dtype=np.float64)
+    if values.shape[-1:] != matrix.shape[:1]:
+        raise ValueError(
+            f"values: expected a last axis of {matrix.shape[0]} like matrix, received shape "
+            f"{values.shape}"
+        )
+    if matrix.ndim == 1:
+        terms = [values[..., k] * matrix[k] for k in range(len(matrix))]
+    else:
+        terms = [values[..., k : k + 1] * matrix[k] for k in range(len(matrix))]
+    result = terms[0]
+    for term in terms[1:]:
+        result = result + term
+    return result

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from otmorph.arrays import product_without_blas
+
 # IEC 61966-2-1 (sRGB) primaries, D65; rows give X, Y, Z.
 RGB_TO_XYZ = np.array(
     [
@@ -64,12 +66,8 @@ def lab_to_linear_rgb(lab: np.ndarray) -> np.ndarray:
 
 
 def _apply(matrix: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """``matrix`` applied to the last axis, written out (no BLAS: bytes independent of threads)."""
+    """``matrix`` applied to the last axis of (…, 3) colours."""
     values = np.asarray(values, dtype=np.float64)
     if values.shape[-1:] != (3,):
         raise ValueError(f"values: expected (…, 3) colours, received shape {values.shape}")
-    return (
-        values[..., :1] * matrix[:, 0]
-        + values[..., 1:2] * matrix[:, 1]
-        + values[..., 2:] * matrix[:, 2]
-    )
+    return product_without_blas(values, matrix.T)

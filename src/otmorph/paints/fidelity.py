@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from otmorph.arrays import product_without_blas
 from otmorph.paints.color import linear_rgb_to_lab
 
 PROJECTIONS = 64
@@ -28,11 +29,7 @@ def sliced_wasserstein(first: np.ndarray, second: np.ndarray, seed: int = 0) -> 
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     total = 0.0
     for direction in directions:
-        # written-out projection (no BLAS: bytes independent of its threads)
-        projected = [
-            np.sort(sum(sample[:, axis] * direction[axis] for axis in range(sample.shape[1])))
-            for sample in (first, second)
-        ]
+        projected = [np.sort(product_without_blas(sample, direction)) for sample in (first, second)]
         total += float(np.mean((projected[0] - projected[1]) ** 2))
     return float(np.sqrt(total / PROJECTIONS))
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from otmorph.arrays import product_without_blas
 from otmorph.plants.interpolate import PointPairs
 from otmorph.transport import (
     round_plan,
@@ -213,9 +214,7 @@ def gaussian_prealignment(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     linear, bias = bures_wasserstein_mapping(
         mean_x, mean_y, covariance_x + diagonal, covariance_y + diagonal
     )
-    linear, bias = np.asarray(linear), np.asarray(bias).reshape(3)
-    # Written out instead of x @ A: no BLAS, so the bytes do not depend on its threads.
-    return x[:, :1] * linear[0] + x[:, 1:2] * linear[1] + x[:, 2:] * linear[2] + bias
+    return product_without_blas(x, np.asarray(linear)) + np.asarray(bias).reshape(3)
 
 
 def _covariance(centred: np.ndarray) -> np.ndarray:
