@@ -135,8 +135,9 @@ def paint_statistics(
         )
     if workers < 1:
         raise ValueError(f"workers: expected ≥ 1, received {workers}")
-    if levels is not None and not 1 <= levels <= len(mip_levels(flakes[0])):
-        raise ValueError(f"levels: expected 1 … {len(mip_levels(flakes[0]))}, received {levels}")
+    all_sizes = [tuple(level.shape[:2]) for level in mip_levels(flakes[0])]
+    if levels is not None and not 1 <= levels <= len(all_sizes):
+        raise ValueError(f"levels: expected 1 … {len(all_sizes)}, received {levels}")
     jobs = [(image, max_clusters, levels) for image in flakes]
     per_slice = []
     if workers == 1:
@@ -151,7 +152,7 @@ def paint_statistics(
                 if on_slice is not None:
                     on_slice(index + 1)
     clusters = [list(level) for level in zip(*per_slice, strict=True)]
-    sizes = [tuple(level.shape[:2]) for level in mip_levels(flakes[0])[: len(clusters)]]
+    sizes = all_sizes[: len(clusters)]
     rows = [c for level in clusters for c in level]
     cdf = np.ones((len(rows), max_clusters))
     boxes = np.zeros((len(rows), 2 * max_clusters, 3))
