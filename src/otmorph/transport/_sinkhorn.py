@@ -242,9 +242,7 @@ def sparse_sinkhorn(
     reached = stage_log[-1]["epsilon"]
     values = np.exp((f[rows] + g[columns] - costs) / reached)
     plan = sparse.csr_matrix((values, (order_x[rows], order_y[columns])), shape=(n, m))
-    marginal_error = _marginal_error(
-        f, g, costs, reached, rows, columns, by_column, row_starts, column_starts, a, b
-    )
+    marginal_error = _marginal_error(values, by_column, row_starts, column_starts, a, b)
     converged = marginal_error <= tol and reached == epsilon
     diagnostics = {
         "support_edges": len(rows),
@@ -376,11 +374,8 @@ def _too_large(scaling) -> bool:
     return not (scaling.max() < SAFE_SCALING and scaling.min() > 1.0 / SAFE_SCALING)
 
 
-def _marginal_error(
-    f, g, costs, epsilon, rows, columns, by_column, row_starts, column_starts, a, b
-) -> float:
-    """‖T 1 − a‖₁ + ‖Tᵀ 1 − b‖₁ for the plan of potentials f, g."""
-    values = np.exp((f[rows] + g[columns] - costs) / epsilon)
+def _marginal_error(values, by_column, row_starts, column_starts, a, b) -> float:
+    """‖T 1 − a‖₁ + ‖Tᵀ 1 − b‖₁ of the plan ``values`` on the row-sorted edges."""
     row_error = np.abs(np.add.reduceat(values, row_starts) - a).sum()
     column_error = np.abs(np.add.reduceat(values[by_column], column_starts) - b).sum()
     return float(row_error + column_error)
