@@ -362,7 +362,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     function, keywords = arguments.stage(arguments)
     try:
         run_logged(arguments.log, function, **keywords)
-    except OtmorphError as error:
+    except ValueError as error:  # OtmorphError, and the parameter checks at every boundary
         print(f"otmorph {arguments.command}: error: {error}", file=sys.stderr)
         return 2
     return 0
