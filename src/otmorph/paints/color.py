@@ -25,6 +25,7 @@ RGB_TO_XYZ = np.array(
 )
 XYZ_TO_RGB = np.linalg.inv(RGB_TO_XYZ)
 WHITE_D65 = RGB_TO_XYZ @ np.ones(3)  # (0.95047, 1.0, 1.08883)
+_RGB_TO_RELATIVE_XYZ = RGB_TO_XYZ / WHITE_D65[:, None]  # XYZ / white in one step
 _DELTA = 6.0 / 29.0
 
 
@@ -44,16 +45,26 @@ def linear_to_srgb(values: np.ndarray) -> np.ndarray:
 
 def linear_rgb_to_lab(rgb: np.ndarray) -> np.ndarray:
     """Linear Rec.709 RGB (…, 3) → CIELAB (…, 3), L* in [0, 100] for [0, 1] input."""
-    xyz = _apply(RGB_TO_XYZ, rgb) / WHITE_D65
-    f = np.where(np.abs(xyz) > _DELTA**3, np.cbrt(xyz), xyz / (3 * _DELTA**2) + 4.0 / 29.0)
-    return np.stack(
-        [
-            116.0 * f[..., 1] - 16.0,
-            500.0 * (f[..., 0] - f[..., 1]),
-            200.0 * (f[..., 1] - f[..., 2]),
-        ],
-        axis=-1,
-    )
+    rgb = np.asarray(rgb, dtype=np.float64)
+    if rgb.shape[-1:] != (3,):
+        raise ValueError(f"rgb: expected (…, 3) colours, received shape {rgb.shape}")
+    # One contiguous row per channel and in-place sums: this runs on every pixel of every
+    # mip level of every slice, where temporaries cost three times the arithmetic.
+    channels = rgb.reshape(-1, 3).T.copy()
+    f = np.empty_like(channels)
+    for row in range(3):
+        value = channels[0] * _RGB_TO_RELATIVE_XYZ[row, 0]
+        value += channels[1] * _RGB_TO_RELATIVE_XYZ[row, 1]
+        value += channels[2] * _RGB_TO_RELATIVE_XYZ[row, 2]
+        linear_part = np.abs(value) <= _DELTA**3
+        f[row] = np.cbrt(value)
+        f[row, linear_part] = value[linear_part] / (3 * _DELTA**2) + 4.0 / 29.0
+    lab = np.empty(rgb.shape, dtype=np.float64)
+    flat = lab.reshape(-1, 3)
+    flat[:, 0] = 116.0 * f[1] - 16.0
+    flat[:, 1] = 500.0 * (f[0] - f[1])
+    flat[:, 2] = 200.0 * (f[1] - f[2])
+    return lab
 
 
 def lab_to_linear_rgb(lab: np.ndarray) -> np.ndarray:

@@ -116,21 +116,25 @@ class _Octree:
 
     def __init__(self, colors: np.ndarray, depth: int):
         self.depth = depth
-        low = colors.min(axis=0)
-        span = colors.max(axis=0) - low
+        # column by column: numpy reduces an (n, 3) array over axis 0 twenty times slower
+        low = np.array([colors[:, axis].min() for axis in range(3)])
+        span = np.array([colors[:, axis].max() for axis in range(3)]) - low
         span = np.where(span > 0, span, 1.0)
         self.minimum_sides = [
             tuple((MINIMUM_SIDE_FRACTION * span / 2**level).tolist()) for level in range(depth + 1)
         ]
-        cells = np.minimum(((colors - low) / span * 2**depth).astype(np.int64), 2**depth - 1)
-        codes = np.zeros(len(colors), dtype=np.int64)
+        cells = np.minimum(((colors - low) / span * 2**depth).astype(np.intp), 2**depth - 1)
+        # Morton codes through a table of each cell index's bits spread three apart, in the
+        # narrowest unsigned type: numpy's stable sort is a radix sort for 16-bit keys
+        # (1 ms at 230k colours, against 32 ms for quicksort on int64).
+        spread = np.zeros(2**depth, dtype=np.uint64)
         for bit in range(depth):
-            for axis in range(3):
-                codes |= ((cells[:, axis] >> bit) & 1) << (3 * bit + axis)
-        # Any sort will do: the leaves and their contents do not depend on the order of
-        # equal codes (quicksort: 4 ms against the stable sort's 19 ms at 230k colours).
-        order = np.argsort(codes)
-        codes, sorted_colors = codes[order], colors[order]
+            spread |= ((np.arange(2**depth, dtype=np.uint64) >> bit) & 1) << (3 * bit)
+        code_type = np.uint16 if 3 * depth <= 16 else np.uint32 if 3 * depth <= 32 else np.uint64
+        spread = spread.astype(code_type)
+        codes = spread[cells[:, 0]] | (spread[cells[:, 1]] << 1) | (spread[cells[:, 2]] << 2)
+        order = np.argsort(codes, kind="stable")
+        codes, sorted_colors = codes[order].astype(np.int64), colors[order]
         starts = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])
         # the depth-d leaf of every input colour, for the labels
         self.pixel_leaf = np.empty(len(colors), dtype=np.int64)
