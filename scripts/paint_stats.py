@@ -18,4 +18,5 @@ run_logged(
     output_random=snakemake.output.random,
     output_summary=snakemake.output.summary,
     output_picture=snakemake.output.picture,
+    output_clusters=snakemake.output.clusters,
 )

@@ -19,7 +19,7 @@ import json
 import os
 import tempfile
 import zipfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -147,12 +147,17 @@ def _write_npz_stream(stream, arrays: Mapping[str, np.ndarray]) -> None:
                 np.lib.format.write_array(member, contiguous, allow_pickle=False)
 
 
-def read_npz(path: str | Path) -> dict[str, np.ndarray]:
-    """Read every array of an ``.npz`` artifact into memory."""
+def read_npz(path: str | Path, names: Sequence[str] | None = None) -> dict[str, np.ndarray]:
+    """Read the arrays ``names`` (default: all) of an ``.npz`` artifact into memory."""
     path = Path(path)
     try:
         with np.load(path, allow_pickle=False) as archive:
-            return {name: archive[name] for name in archive.files}
+            missing = [name for name in names or () if name not in archive.files]
+            if missing:
+                raise InputFileError(
+                    path, f"expected arrays {list(names)}, found {archive.files}; missing {missing}"
+                )
+            return {name: archive[name] for name in (archive.files if names is None else names)}
     except FileNotFoundError:
         raise InputFileError(path, "file does not exist") from None
     except (zipfile.BadZipFile, ValueError, OSError) as error:

@@ -15,11 +15,11 @@ import numpy as np
 
 from otmorph.paints.color import lab_to_linear_rgb
 from otmorph.paints.slice_grid import SliceGrid
-from otmorph.paints.statistics import PaintStatistics, cluster_of
+from otmorph.paints.statistics import FlakeTextures, cluster_of
 
 
 def reconstruct_slice(
-    statistics: PaintStatistics,
+    statistics: FlakeTextures,
     slice_index: int,
     level: int = 0,
     size=None,
@@ -35,8 +35,8 @@ def reconstruct_slice(
     return_clusters : bool
         Also return the (height, width) cluster index of every pixel.
     """
-    if not 0 <= level < len(statistics.clusters):
-        raise ValueError(f"level: expected 0 … {len(statistics.clusters) - 1}, received {level}")
+    if not 0 <= level < len(statistics.sizes):
+        raise ValueError(f"level: expected 0 … {len(statistics.sizes) - 1}, received {level}")
     if not 0 <= slice_index < statistics.num_slices:
         raise ValueError(
             f"slice_index: expected 0 … {statistics.num_slices - 1}, received {slice_index}"
@@ -60,7 +60,7 @@ def reconstruct_slice(
 
 
 def reconstruct_at_angles(
-    statistics: PaintStatistics,
+    statistics: FlakeTextures,
     grid: SliceGrid,
     theta_f: float,
     theta_i: float,

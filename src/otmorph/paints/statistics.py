@@ -34,35 +34,30 @@ OFFSETS = np.array([[0.3183, 0.6180], [0.5772, 0.1414], [0.7854, 0.8660]])
 
 
 @dataclass(frozen=True)
-class PaintStatistics:
-    """The representation of one paint.
+class FlakeTextures:
+    """What the shader reads to rebuild flake slices: one row per (level, slice).
 
     Attributes
     ----------
-    clusters : list of list of ColorClusters
-        ``clusters[level][slice]``.
     sizes : list of (int, int)
         (height, width) of each mip level.
-    cdf : (levels × slices, c_max) float32
+    num_slices : int
+        Slices per level.
+    cdf : (levels × slices, width) float32
+        Cumulative cluster probabilities; columns past a row's clusters are 1.
     inverse_cdf : (levels × slices, steps) int16
-    box_corners : (levels × slices, 2 c_max, 3) float32, CIELAB
+    box_corners : (levels × slices, 2 width, 3) float32, CIELAB
     random : (r, r) float32 in [0, 1)
     offsets : (3, 2) float64
-    max_clusters : int
     """
 
-    clusters: list
     sizes: list
+    num_slices: int
     cdf: np.ndarray
     inverse_cdf: np.ndarray
     box_corners: np.ndarray
     random: np.ndarray
     offsets: np.ndarray
-    max_clusters: int
-
-    @property
-    def num_slices(self) -> int:
-        return len(self.clusters[0])
 
     def row(self, level: int, slice_index: int) -> int:
         """The texture row of (level, slice)."""
@@ -71,6 +66,115 @@ class PaintStatistics:
     def nbytes(self) -> int:
         """Memory of the textures a renderer holds (CDF, box corners, random)."""
         return int(self.cdf.nbytes + self.box_corners.nbytes + self.random.nbytes)
+
+
+@dataclass(frozen=True)
+class PaintStatistics(FlakeTextures):
+    """The representation of one paint: its textures and the clusters behind them.
+
+    Attributes
+    ----------
+    clusters : list of list of ColorClusters
+        ``clusters[level][slice]``.
+    max_clusters : int
+        c_max, the width of the CDF texture.
+    """
+
+    clusters: list
+    max_clusters: int
+
+    def table(self) -> ClusterTable:
+        """The clusters of every row as one flat table."""
+        rows = [cluster for level in self.clusters for cluster in level]
+        return ClusterTable(
+            np.cumsum([0] + [len(cluster) for cluster in rows]),
+            np.concatenate([cluster.counts for cluster in rows]),
+            np.concatenate([cluster.probabilities for cluster in rows]),
+            np.concatenate([cluster.low for cluster in rows]),
+            np.concatenate([cluster.high for cluster in rows]),
+            [tuple(size) for size in self.sizes],
+            self.num_slices,
+        )
+
+
+@dataclass(frozen=True)
+class ClusterTable:
+    """The clusters of every (level, slice) row in flat arrays, as stored in ``clusters.npz``.
+
+    Attributes
+    ----------
+    row_offsets : (rows + 1,) int64
+        Row r's clusters are ``row_offsets[r] : row_offsets[r + 1]``.
+    counts : (n,) int64
+        Pixels per cluster.
+    probabilities : (n,) float64
+        Per row they sum to 1.
+    low, high : (n, 3) float64
+        Colour box corners, CIELAB.
+    sizes : list of (int, int)
+        (height, width) per mip level.
+    num_slices : int
+    """
+
+    row_offsets: np.ndarray
+    counts: np.ndarray
+    probabilities: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    sizes: list
+    num_slices: int
+
+    @property
+    def num_rows(self) -> int:
+        return len(self.row_offsets) - 1
+
+    def rows(self, index: int) -> slice:
+        """The clusters of row ``index``."""
+        return slice(int(self.row_offsets[index]), int(self.row_offsets[index + 1]))
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        return {
+            "row_offsets": self.row_offsets.astype(np.int64),
+            "counts": self.counts.astype(np.int64),
+            "probabilities": self.probabilities,
+            "low": self.low,
+            "high": self.high,
+            "sizes": np.array(self.sizes, dtype=np.int64).reshape(-1, 2),
+            "num_slices": np.array(self.num_slices, dtype=np.int64),
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray], name: str = "clusters") -> ClusterTable:
+        """The table from :meth:`to_arrays`' arrays, checked (``name`` goes in the message)."""
+        expected = ("row_offsets", "counts", "probabilities", "low", "high", "sizes", "num_slices")
+        missing = [key for key in expected if key not in arrays]
+        if missing:
+            raise ValueError(f"{name}: missing arrays {missing}")
+        offsets = np.asarray(arrays["row_offsets"], dtype=np.int64)
+        total = int(offsets[-1]) if len(offsets) else -1
+        sizes = [tuple(int(v) for v in size) for size in np.asarray(arrays["sizes"])]
+        num_slices = int(arrays["num_slices"])
+        if (
+            len(offsets) != len(sizes) * num_slices + 1
+            or offsets[0] != 0
+            or np.any(np.diff(offsets) < 1)
+            or any(np.shape(arrays[key])[:1] != (total,) for key in expected[1:5])
+        ):
+            raise ValueError(
+                f"{name}: expected {len(sizes)} levels × {num_slices} slices of non-empty rows "
+                f"and {total} clusters in every array, received offsets of length {len(offsets)} "
+                f"and arrays of lengths "
+                f"{[len(arrays[key]) for key in expected[1:5]]}"
+            )
+        return cls(
+            offsets,
+            np.asarray(arrays["counts"], dtype=np.int64),
+            np.asarray(arrays["probabilities"], dtype=np.float64),
+            np.asarray(arrays["low"], dtype=np.float64),
+            np.asarray(arrays["high"], dtype=np.float64),
+            sizes,
+            num_slices,
+        )
 
 
 def mip_levels(image: np.ndarray) -> list[np.ndarray]:
@@ -157,29 +261,57 @@ def paint_statistics(
                 if on_slice is not None:
                     on_slice(index + 1)
     clusters = [list(level) for level in zip(*per_slice, strict=True)]
-    sizes = all_sizes[: len(clusters)]
     rows = [c for level in clusters for c in level]
-    cdf = np.ones((len(rows), max_clusters))
-    boxes = np.zeros((len(rows), 2 * max_clusters, 3))
-    for row, cluster in enumerate(rows):
-        cumulative = np.cumsum(cluster.probabilities)
-        cumulative[-1] = 1.0
-        cdf[row, : len(cluster)] = cumulative
-        boxes[row, 0 : 2 * len(cluster) : 2] = cluster.low
-        boxes[row, 1 : 2 * len(cluster) : 2] = cluster.high
-    steps = (np.arange(inverse_steps) + 0.5) / inverse_steps
-    inverse = np.stack([cluster_of(row_cdf, steps) for row_cdf in cdf]).astype(np.int16)
+    textures = flake_textures(
+        [(cluster.probabilities, cluster.low, cluster.high) for cluster in rows],
+        max_clusters,
+        inverse_steps,
+    )
     random = np.random.default_rng([seed, 2024]).random((random_size, random_size))
     return PaintStatistics(
-        clusters,
-        sizes,
-        cdf.astype(np.float32),
-        inverse,
-        boxes.astype(np.float32),
+        all_sizes[: len(clusters)],
+        len(flakes),
+        *textures,
         random.astype(np.float32),
         OFFSETS.copy(),
+        clusters,
         max_clusters,
     )
+
+
+def flake_textures(rows, width: int, inverse_steps: int = INVERSE_CDF_STEPS):
+    """The CDF, inverse-CDF and box-corner textures of clusters given row by row.
+
+    Parameters
+    ----------
+    rows : sequence of (probabilities (l,), low (l, 3), high (l, 3))
+        One entry per texture row, l ≤ ``width`` clusters each.
+    width : int
+        Columns of the CDF texture (c_max for one paint).
+    inverse_steps : int
+        Steps of the inverse CDF.
+
+    Returns
+    -------
+    cdf : (rows, width) float32
+    inverse_cdf : (rows, steps) int16
+    box_corners : (rows, 2 width, 3) float32
+    """
+    cdf = np.ones((len(rows), width))
+    boxes = np.zeros((len(rows), 2 * width, 3))
+    for row, (probabilities, low, high) in enumerate(rows):
+        if len(probabilities) > width:
+            raise ValueError(
+                f"rows[{row}]: expected ≤ {width} clusters, received {len(probabilities)}"
+            )
+        cumulative = np.cumsum(probabilities)
+        cumulative[-1] = 1.0
+        cdf[row, : len(probabilities)] = cumulative
+        boxes[row, 0 : 2 * len(probabilities) : 2] = low
+        boxes[row, 1 : 2 * len(probabilities) : 2] = high
+    steps = (np.arange(inverse_steps) + 0.5) / inverse_steps
+    inverse = np.stack([cluster_of(row_cdf, steps) for row_cdf in cdf]).astype(np.int16)
+    return cdf.astype(np.float32), inverse, boxes.astype(np.float32)
 
 
 def _slice_clusters(job) -> list[ColorClusters]:
@@ -201,9 +333,12 @@ __all__ = [
     "INVERSE_CDF_STEPS",
     "MAX_CLUSTERS",
     "OFFSETS",
+    "ClusterTable",
     "ColorClusters",
+    "FlakeTextures",
     "PaintStatistics",
     "cluster_of",
+    "flake_textures",
     "mip_levels",
     "paint_statistics",
 ]

@@ -8,12 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
-from otmorph.io.artifacts import read_npz, write_json
+from otmorph.io.artifacts import read_npz, write_json, write_npz
 from otmorph.io.images import write_exr, write_png
-from otmorph.paints.color import linear_to_srgb
 from otmorph.paints.fidelity import slice_fidelity
 from otmorph.paints.reconstruct import reconstruct_slice
 from otmorph.paints.statistics import paint_statistics
+from otmorph.render.flake_tiles import tile_row
 from otmorph.stages.logs import Progress, stage_logger
 
 PICTURE_SLICES = 4
@@ -32,12 +32,15 @@ def compute_paint_statistics(
     output_random: str | Path,
     output_summary: str | Path,
     output_picture: str | Path,
+    output_clusters: str | Path,
 ) -> None:
     """paint_stats: clusters per slice and mip level, the texture bundle, the evaluation.
 
     Textures (float EXR): ``cdf`` (rows, c_max, 1), ``inverse_cdf`` (rows,
     steps, 1; cluster indices as floats), ``box_corners`` (rows, 2 c_max, 3;
     CIELAB), ``random`` (r, r, 1); one row per (level, slice), level 0 first.
+    ``clusters.npz`` holds the clusters of every row in float64
+    (:class:`otmorph.paints.statistics.ClusterTable`), for the mixing.
     ``stats.json`` holds what a renderer needs (slice grid, c_max, levels and
     their sizes, offsets o1..o3, clusters per row), the memory of the
     representation against the raw flake BTF, and per slice the fidelity of
@@ -69,13 +72,15 @@ def compute_paint_statistics(
     write_exr(output_inverse_cdf, statistics.inverse_cdf[:, :, None].astype(np.float32), attributes)
     write_exr(output_box_corners, statistics.box_corners, attributes)
     write_exr(output_random, statistics.random[:, :, None])
+    write_npz(output_clusters, statistics.table().to_arrays())
     fidelity, picture_rows = [], []
     shown = set(np.linspace(0, slices - 1, min(PICTURE_SLICES, slices)).round().astype(int))
     for index in range(slices):
         reconstructed = reconstruct_slice(statistics, index)
         fidelity.append({"slice": index, **slice_fidelity(flakes_array[index], reconstructed)})
         if index in shown:
-            picture_rows.append(_side_by_side(flakes_array[index], reconstructed))
+            original = flakes_array[index]
+            picture_rows.append(tile_row([original, reconstructed], PICTURE_SIZE, original))
     raw = int(np.prod(flakes_array.shape)) * 4
     representation = statistics.nbytes()
     write_json(
@@ -117,22 +122,4 @@ def compute_paint_statistics(
         raw / representation,
         clustering_seconds,
         time.perf_counter() - started,
-    )
-
-
-def _side_by_side(original: np.ndarray, reconstructed: np.ndarray) -> np.ndarray:
-    """Original | reconstruction, a central crop, exposed so that the median flake is visible."""
-    size = min(PICTURE_SIZE, original.shape[0], original.shape[1])
-    top = (original.shape[0] - size) // 2
-    left = (original.shape[1] - size) // 2
-    crops = [image[top : top + size, left : left + size] for image in (original, reconstructed)]
-    exposure = 0.5 / max(float(np.percentile(original, 99.5)), 1e-6)
-    gap = np.ones((size, 4, 3))
-    return np.concatenate(
-        [
-            linear_to_srgb(np.clip(crops[0] * exposure, 0, 1)),
-            gap,
-            linear_to_srgb(np.clip(crops[1] * exposure, 0, 1)),
-        ],
-        axis=1,
     )
