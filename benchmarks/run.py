@@ -1,6 +1,6 @@
 """otmorph benchmarks: time and peak memory of the stages that exist, as a table.
 
-Usage: ``make benchmark`` (or ``.venv/bin/python benchmarks/run.py [--repeats N]``).
+Usage: ``make benchmark`` (or ``.venv/bin/python benchmarks/run.py [--repeats N] [--only TEXT]``).
 Writes ``benchmarks/output/results.md`` and prints it. Each case runs in a
 fresh subprocess ``repeats`` times; the table gives the median wall time and
 the median peak resident memory. Cases that compare two ways of doing the
@@ -66,6 +66,59 @@ FIGURES = {"levels": len(statistics.sizes), "representation MB": f"{size / 1e6:.
            "raw MB": f"{flakes.nbytes / 1e6:.1f}", "ratio": f"1:{flakes.nbytes / size:.0f}"}
 """,
 }
+
+# Paint mixing on three synthetic "full" paints (68 slices of 480 × 480, all 9 mip levels),
+# ingested and with their statistics, laid out as the workflow's results/paints/<paint>
+# under PAINTS_FULL. File I/O is timed (the thesis' 50 s and 103 s included it).
+_MIX = """
+from otmorph.cli import main
+import otmorph.stages.mixes, ot
+# timed
+assert main(["paint-mix", *[f"{PAINTS_FULL}/{name}" for name in PAINTS],
+             "--output-directory", f"{work}/mix"]) == 0
+import json
+summary = json.load(open(f"{work}/mix/material.json"))
+FIGURES = {"rows": len(summary["clusters_per_row"]), "widest row": summary["width"],
+           "MB": f"{summary['memory']['interpolatable_bytes'] / 1e6:.2f}",
+           "growth over the paints": f"{summary['memory']['growth_over_paints']:.2f}"}
+"""
+_REALISE = """
+import statistics, time
+import numpy as np
+from otmorph.cli import main
+from otmorph.io.artifacts import read_npz
+from otmorph.paints.mixing import FlakeRealiser, InterpolatableFlakes
+main(["paint-mix", f"{PAINTS_FULL}/brown", f"{PAINTS_FULL}/blue", "--output-directory",
+      f"{work}/mix"])
+arrays = read_npz(f"{work}/mix/material.npz")
+material = InterpolatableFlakes.from_arrays(
+    {key[7:]: value for key, value in arrays.items() if key.startswith("flakes_")})
+end = int(material.row_offsets[material.num_slices])
+level0 = InterpolatableFlakes(material.row_offsets[: material.num_slices + 1],
+    material.probabilities[:end], material.corners[:end], material.sources[:end],
+    material.sizes[:1], material.num_slices)
+realisers = {name: FlakeRealiser(m, arrays["random"], arrays["offsets"], 500)
+             for name, m in (("all levels", material), ("level 0", level0))}
+# timed
+FIGURES = {}
+for name, realiser in realisers.items():
+    times = []
+    for step in range(500):
+        t = -0.25 + 1.5 * step / 499
+        started = time.perf_counter()
+        realiser.box_corners((1 - t, t))
+        times.append(time.perf_counter() - started)
+    FIGURES[f"{name} ms"] = f"{1e3 * statistics.median(times):.3f}"
+"""
+CASES["paint_mix full: 2 paints (brown, blue), 68 slices × 9 levels, file I/O included"] = (
+    "PAINTS = ['brown', 'blue']\n" + _MIX
+)
+CASES["paint_mix full: 3 paints (brown, blue, flipflop), file I/O included"] = (
+    "PAINTS = ['brown', 'blue', 'flipflop']\n" + _MIX
+)
+CASES["realise a 2-paint full mix: box corners, median per realisation of 500 (one core)"] = (
+    _REALISE
+)
 
 # Segmentation and matching against points per scan: the last two scans of a synthetic
 # "large" sequence (about 301k and 326k points) subsampled to N points each, no labels,
@@ -286,7 +339,7 @@ load_scan(TOMATO / "03-06.xyz")
 _RUNNER = """
 import json, resource, sys, time
 from pathlib import Path
-work, TOMATO, PAINT_FULL = sys.argv[1], Path(sys.argv[2]), sys.argv[3]
+work, TOMATO, PAINT_FULL, PAINTS_FULL = sys.argv[1], Path(sys.argv[2]), sys.argv[3], sys.argv[4]
 setup, timed = sys.stdin.read().split("# timed\\n")
 exec(compile(setup, "setup", "exec"))
 _case_started = time.perf_counter()
@@ -299,10 +352,10 @@ print(json.dumps({"seconds": elapsed, "peak_mib": peak_mib, "figures": figures},
 """
 
 
-def run_case(code: str, paint_full: str) -> dict[str, float]:
+def run_case(code: str, paint_full: str, paints_full: str) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as work:
         result = subprocess.run(
-            [sys.executable, "-c", _RUNNER, work, str(TOMATO), paint_full],
+            [sys.executable, "-c", _RUNNER, work, str(TOMATO), paint_full, paints_full],
             input=code,
             capture_output=True,
             text=True,
@@ -311,13 +364,40 @@ def run_case(code: str, paint_full: str) -> dict[str, float]:
     return json.loads(result.stdout.strip().splitlines()[-1])
 
 
+def _prepare_paints(folder: str) -> None:
+    """Three full synthetic paints, ingested and with statistics, as results/paints/<paint>."""
+    for name, model in (
+        ("brown", "sparkling_brown"),
+        ("blue", "weak_blue"),
+        ("flipflop", "flip_flop"),
+    ):
+        paint = f"{folder}/{name}"
+        steps = [
+            ["synthetic-paint", "--model", model, "--preset", "full", "--seed", "1",
+             "--output", f"{folder}/source/{name}"],
+            ["paint-ingest", f"{folder}/source/{name}", "--output-arrays",
+             f"{paint}/ingest/flakes.npz", "--output-summary", f"{paint}/ingest/paint.json"],
+            ["paint-stats", f"{paint}/ingest/flakes.npz", f"{paint}/ingest/paint.json",
+             "--threads", "2", "--output-directory", f"{paint}/stats"],
+        ]  # fmt: skip
+        for step in steps:
+            subprocess.run(
+                [sys.executable, "-m", "otmorph.cli", *step], capture_output=True, check=True
+            )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--only", help="run only the cases whose name contains this text (table to stdout only)"
+    )
     arguments = parser.parse_args()
     cases = dict(CASES)
     if TOMATO.is_dir():
         cases.update(TOMATO_CASES)
+    if arguments.only:
+        cases = {name: code for name, code in cases.items() if arguments.only in name}
     with tempfile.TemporaryDirectory() as paint_folder:
         # generated in a child process: a child inherits the parent's peak RSS
         paint_full = f"{paint_folder}/full"
@@ -339,9 +419,11 @@ def main() -> None:
             capture_output=True,
             check=True,
         )
+        paints_full = f"{paint_folder}/paints"
+        _prepare_paints(paints_full)
         rows = []
         for name, code in cases.items():
-            runs = [run_case(code, paint_full) for _ in range(arguments.repeats)]
+            runs = [run_case(code, paint_full, paints_full) for _ in range(arguments.repeats)]
             seconds = statistics.median(run["seconds"] for run in runs)
             peak = statistics.median(run["peak_mib"] for run in runs)
             figures = "; ".join(f"{k} {v}" for k, v in runs[0].get("figures", {}).items())
@@ -359,6 +441,9 @@ def main() -> None:
         for name, seconds, peak, figures in rows
     ]
     lines.append("")
+    if arguments.only:
+        print("\n".join(lines))
+        return
     for size in (50, 200):
         simplex = by_name[f"solve_exact {size}×{size}, network_simplex"]
         cbc = by_name[f"solve_exact {size}×{size}, cbc"]

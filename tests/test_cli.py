@@ -1,5 +1,6 @@
 """The `otmorph` command: every stage, the same bytes as the workflow, clear errors."""
 
+import json
 import subprocess
 import sys
 
@@ -10,6 +11,7 @@ from otmorph.cli import build_parser, main
 from otmorph.io.artifacts import read_json, read_npz, sha256_file
 from otmorph.io.ply import read_ply_vertices
 from tests.conftest import ROOT
+from tests.goldens import read_goldens
 
 STAGES = (
     "synthetic-scan",
@@ -18,6 +20,9 @@ STAGES = (
     "ingest-sequence",
     "paint-ingest",
     "paint-stats",
+    "paint-mix",
+    "paint-realise",
+    "paint-ramp",
     "align",
     "segment",
     "hierarchy-match",
@@ -40,10 +45,7 @@ def _run(*arguments):
 
 
 def test_stages_chain_and_match_the_workflow_bytes(tmp_path):
-    goldens = dict(
-        reversed(line.split())
-        for line in (ROOT / "tests/goldens/ci.sha256").read_text().splitlines()
-    )
+    goldens = read_goldens()
     times = ("--times", "0", "2", "3", "5")
     for index in (0, 1):
         _run(
@@ -179,6 +181,67 @@ def test_stages_chain_and_match_the_workflow_bytes(tmp_path):
         sha256_file(tmp_path / "stats/stats.json")
         == goldens["results/paints/brown/stats/stats.json"]
     )
+
+
+def _paint_results(tmp_path, name, model, seed):
+    """A paint generated, ingested and with statistics, laid out as results/paints/<name>."""
+    source, folder = tmp_path / "source" / name, tmp_path / name
+    _run("synthetic-paint", "--model", model, "--seed", seed, "--output", source)
+    ingest = folder / "ingest"
+    _run(
+        "paint-ingest",
+        source,
+        "--output-arrays",
+        ingest / "flakes.npz",
+        "--output-summary",
+        ingest / "paint.json",
+    )
+    _run(
+        "paint-stats",
+        ingest / "flakes.npz",
+        ingest / "paint.json",
+        "--output-directory",
+        folder / "stats",
+    )
+    return folder
+
+
+def test_paint_mix_chain_matches_the_workflow_bytes(tmp_path, capsys):
+    goldens = read_goldens()
+    brown = _paint_results(tmp_path, "brown", "sparkling_brown", 1)
+    blue = _paint_results(tmp_path, "blue", "weak_blue", 2)
+    _run("paint-mix", brown, blue, "--output-directory", tmp_path / "mix")
+    for name in ("material.npz", "material.json", "textures/corners.exr"):
+        assert (
+            sha256_file(tmp_path / "mix" / name) == goldens[f"results/mixes/brown_blue/{name}"]
+        ), name
+    _run(
+        "paint-realise",
+        tmp_path / "mix",
+        "--weights",
+        1.25,
+        -0.25,
+        "--output-directory",
+        tmp_path / "realised",
+    )
+    for name in ("material.json", "textures/box_corners.exr", "textures/color_table.exr"):
+        assert (
+            sha256_file(tmp_path / "realised" / name)
+            == goldens[f"results/mixes/brown_blue/realised/3/{name}"]
+        ), name
+    _run("paint-ramp", tmp_path / "mix/material.npz", "--output", tmp_path / "ramp.png")
+    assert sha256_file(tmp_path / "ramp.png") == goldens["results/mixes/brown_blue/ramp.png"]
+    # another slice grid: refused, naming both paints and both grids
+    summary_path = blue / "ingest/paint.json"
+    summary = read_json(summary_path)
+    summary["parameters"]["slice_grid"]["num_thetaF"] = 5
+    summary_path.write_text(json.dumps(summary))
+    arguments = ["paint-mix", str(brown), str(blue), "--output-directory", str(tmp_path / "bad")]
+    assert main(arguments) == 2
+    message = capsys.readouterr().err
+    assert "paints 'brown' and 'blue': expected the same slice grid" in message
+    assert "'num_thetaF': 4" in message and "'num_thetaF': 5" in message
+    assert not (tmp_path / "bad").exists()
 
 
 def test_bad_input_exits_2_naming_the_file(tmp_path, capsys):

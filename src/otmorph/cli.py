@@ -15,12 +15,14 @@ from pathlib import Path
 from otmorph import __version__
 from otmorph.errors import OtmorphError
 from otmorph.io.scans import LABEL_MODES
+from otmorph.paints.mixing import MIX_MODES
 from otmorph.plants.axes import UP_AXES
 from otmorph.plants.segment_transport import PREALIGNMENTS, SOLVERS
 from otmorph.stages.logs import run_logged
 from otmorph.synthetic.paints import PAINT_MODELS, PAINT_PRESETS
 from otmorph.synthetic.plants import LABEL_MODES as SYNTHETIC_LABEL_MODES
 from otmorph.synthetic.plants import PLANT_PRESETS
+from otmorph.transport import EXACT_SOLVERS
 
 
 def _synthetic_scan(arguments):
@@ -105,6 +107,56 @@ def _paint_stats(arguments):
         },
         "output_summary": folder / "stats.json",
         "output_picture": folder / "comparison.png",
+        "output_clusters": folder / "clusters.npz",
+    }
+
+
+def _paint_mix(arguments):
+    from otmorph.stages.mixes import mix_paints
+
+    folders = [Path(folder) for folder in arguments.paints]
+    output = Path(arguments.output_directory)
+    return mix_paints, {
+        "names": [folder.name for folder in folders],
+        "clusters": [folder / "stats" / "clusters.npz" for folder in folders],
+        "ingests": [folder / "ingest" / "flakes.npz" for folder in folders],
+        "paint_summaries": [folder / "ingest" / "paint.json" for folder in folders],
+        "statistics_summaries": [folder / "stats" / "stats.json" for folder in folders],
+        "random": folders[0] / "stats" / "textures" / "random.exr",
+        "settings": {"solver": arguments.solver},
+        "output_material": output / "material.npz",
+        "output_summary": output / "material.json",
+        **{
+            f"output_{name}": output / "textures" / f"{name}.exr"
+            for name in ("cdf", "inverse_cdf", "corners", "random", "color_tables")
+        },
+    }
+
+
+def _paint_ramp(arguments):
+    from otmorph.stages.mixes import mix_ramp
+
+    return mix_ramp, {
+        "material": arguments.material,
+        "mode": arguments.mode,
+        "output_picture": arguments.output,
+    }
+
+
+def _paint_realise(arguments):
+    from otmorph.stages.mixes import realise_mix
+
+    mix, output = Path(arguments.mix), Path(arguments.output_directory)
+    return realise_mix, {
+        "material": mix / "material.npz",
+        "mix_summary": mix / "material.json",
+        "weights": arguments.weights,
+        "mode": arguments.mode,
+        **{
+            f"output_{name}": output / "textures" / f"{name}.exr"
+            for name in ("cdf", "inverse_cdf", "box_corners", "random", "color_table")
+        },
+        "output_summary": output / "material.json",
     }
 
 
@@ -283,9 +335,47 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--seed", type=int, default=0)
     command.add_argument("--threads", type=int, default=1, help="worker processes")
     command.add_argument(
-        "--output-directory", required=True, help="gets textures/*.exr, stats.json, comparison.png"
+        "--output-directory",
+        required=True,
+        help="gets textures/*.exr, stats.json, clusters.npz, comparison.png",
     )
     command.set_defaults(stage=_paint_stats)
+
+    command = commands.add_parser(
+        "paint-mix", help="the interpolatable material of two or more paints (one LP per slice)"
+    )
+    command.add_argument(
+        "paints",
+        nargs="+",
+        help="per paint a folder laid out like the workflow's results/paints/<paint> "
+        "(ingest/ and stats/); its name names the paint; the first is the source",
+    )
+    command.add_argument("--solver", choices=EXACT_SOLVERS, default="network_simplex")
+    command.add_argument(
+        "--output-directory", required=True, help="gets material.npz, material.json, textures/*.exr"
+    )
+    command.set_defaults(stage=_paint_mix)
+
+    command = commands.add_parser(
+        "paint-ramp", help="a picture of a mix ramp (t = -0.25 … 1.25) of the first two paints"
+    )
+    command.add_argument("material", help="material.npz from paint-mix")
+    command.add_argument("--mode", choices=MIX_MODES, default="full")
+    command.add_argument("--output", required=True, help=".png to write")
+    command.set_defaults(stage=_paint_ramp)
+
+    command = commands.add_parser(
+        "paint-realise", help="one realised material of a mix at given weights"
+    )
+    command.add_argument("mix", help="a paint-mix output folder")
+    command.add_argument(
+        "--weights", type=float, nargs="+", required=True, help="one per paint, summing to 1"
+    )
+    command.add_argument("--mode", choices=MIX_MODES, default="full")
+    command.add_argument(
+        "--output-directory", required=True, help="gets material.json and textures/*.exr"
+    )
+    command.set_defaults(stage=_paint_realise)
 
     command = commands.add_parser(
         "align", help="align ingested scans of a sequence into the first one's frame (ICP)"

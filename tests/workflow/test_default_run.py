@@ -46,6 +46,11 @@ def test_goldens_cover_every_stage(default_run):
         "evaluation.json",
         "evaluation.png",
         "stats",
+        "material.json",
+        "material.npz",
+        "textures",
+        "ramp.png",
+        "realised",
     }
 
 
@@ -101,6 +106,55 @@ def test_paint_statistics_bundle(default_run):
             # within a few times the noise floor of two halves of the same slice (measured
             # 0.8–5.1×; the ci slices are small, 96 × 96)
             assert entry["distance"] < 8 * entry["noise_floor"] + 1.0
+
+
+def test_mixes_transport_every_row_and_realise_the_paints(default_run):
+    from otmorph.io.images import read_image
+
+    mix = default_run / "results/mixes/brown_blue"
+    summary = json.loads((mix / "material.json").read_text())
+    rows = 6 * len(summary["levels"])
+    (step,) = summary["steps"]
+    assert step["rows"] == rows and step["rows_over_vertex_bound"] == 0
+    assert step["max_marginal_error"] < 1e-12
+    assert max(summary["clusters_per_row"]) <= 99 and summary["width"] <= 99
+    corners = read_image(mix / "textures/corners.exr")
+    assert corners.shape == (2 * rows, 2 * summary["width"], 3)
+    # weights (1, 0): the realised boxes are brown's, with brown's probabilities
+    realised = mix / "realised/0"
+    assert json.loads((realised / "material.json").read_text())["weights"] == [1.0, 0.0]
+    boxes = read_image(realised / "textures/box_corners.exr")
+    cdf = read_image(realised / "textures/cdf.exr")[:, :, 0]
+    np.testing.assert_array_equal(boxes, corners[:rows])
+    brown = read_npz(default_run / "results/paints/brown/stats/clusters.npz")
+    for row in range(rows):
+        count = summary["clusters_per_row"][row]
+        probabilities = np.diff(np.r_[0.0, cdf[row, :count].astype(np.float64)])
+        merged = {}
+        for index in range(count):
+            key = (tuple(boxes[row, 2 * index]), tuple(boxes[row, 2 * index + 1]))
+            merged[key] = merged.get(key, 0.0) + probabilities[index]
+        own = slice(brown["row_offsets"][row], brown["row_offsets"][row + 1])
+        expected = {
+            (tuple(low), tuple(high)): p
+            for low, high, p in zip(
+                brown["low"][own].astype(np.float32),
+                brown["high"][own].astype(np.float32),
+                brown["probabilities"][own],
+                strict=True,
+            )
+        }
+        assert merged.keys() == expected.keys()
+        assert max(abs(merged[key] - expected[key]) for key in merged) < 1e-6
+    extrapolated = json.loads((mix / "realised/3/material.json").read_text())
+    assert extrapolated["weights"] == [1.25, -0.25]
+    lobes = extrapolated["parameters"]["lobes"]
+    assert all(lobe["specular"] >= 0 and 0 <= lobe["f0"] <= 1 for lobe in lobes)
+    three = json.loads((default_run / "results/mixes/three_paints/material.json").read_text())
+    assert len(three["steps"]) == 2 and three["paints"] == ["brown", "blue", "flipflop"]
+    assert three["memory"]["interpolatable_bytes"] > summary["memory"]["interpolatable_bytes"]
+    ramp = read_image(mix / "ramp.png")
+    assert ramp.shape[1] == 7 * 96 + 6 * 4
 
 
 def test_a_second_run_has_nothing_to_do(default_run):

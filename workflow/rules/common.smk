@@ -28,6 +28,8 @@ def names_pattern(names):
 wildcard_constraints:
     sequence=names_pattern(config["plants"]),
     paint=names_pattern(config["paints"]),
+    mix=names_pattern(config["mixes"]),
+    realisation=r"\d+",
     synthetic_sequence=names_pattern(SYNTHETIC["plants"]),
     synthetic_paint=names_pattern(SYNTHETIC["paints"]),
     index=r"\d{3}",
@@ -151,6 +153,31 @@ def paint_setting(name):
     return setting
 
 
+def mix_paint_paths(pattern):
+    """An input function: ``pattern`` for each paint of the mix, in mix order."""
+
+    def paths(wildcards):
+        return [
+            pattern.format(paint=paint)
+            for paint in config["mixes"][wildcards.mix]["paints"]
+        ]
+
+    return paths
+
+
+def mix_setting(name):
+    """An input function returning ``config["mixes"][mix][name]``."""
+
+    def setting(wildcards):
+        return config["mixes"][wildcards.mix][name]
+
+    return setting
+
+
+def realisation_weights(wildcards):
+    return config["mixes"][wildcards.mix]["weights"][int(wildcards.realisation)]
+
+
 def final_outputs():
     outputs = []
     for sequence in config["plants"]:
@@ -168,4 +195,11 @@ def final_outputs():
             outputs.append(f"results/plants/{sequence}/evaluation.json")
             outputs.append(f"results/plants/{sequence}/evaluation.png")
     outputs += expand("results/paints/{paint}/stats/stats.json", paint=config["paints"])
+    for mix, entry in config["mixes"].items():
+        outputs.append(f"results/mixes/{mix}/material.json")
+        outputs.append(f"results/mixes/{mix}/ramp.png")
+        outputs += [
+            f"results/mixes/{mix}/realised/{index}/material.json"
+            for index in range(len(entry["weights"]))
+        ]
     return outputs

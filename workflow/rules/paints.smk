@@ -30,6 +30,7 @@ rule paint_stats:
         random="results/paints/{paint}/stats/textures/random.exr",
         summary="results/paints/{paint}/stats/stats.json",
         picture="results/paints/{paint}/stats/comparison.png",
+        clusters="results/paints/{paint}/stats/clusters.npz",
     log:
         "results/logs/paints/{paint}/stats.log",
     conda:
@@ -43,3 +44,80 @@ rule paint_stats:
         seed=config["seed"],
     script:
         "../../scripts/paint_stats.py"
+
+
+rule paint_mix:
+    input:
+        clusters=mix_paint_paths("results/paints/{paint}/stats/clusters.npz"),
+        ingests=mix_paint_paths("results/paints/{paint}/ingest/flakes.npz"),
+        paint_summaries=mix_paint_paths("results/paints/{paint}/ingest/paint.json"),
+        statistics_summaries=mix_paint_paths("results/paints/{paint}/stats/stats.json"),
+        random=lambda wildcards: "results/paints/{paint}/stats/textures/random.exr".format(
+            paint=config["mixes"][wildcards.mix]["paints"][0]
+        ),
+    output:
+        material="results/mixes/{mix}/material.npz",
+        summary="results/mixes/{mix}/material.json",
+        cdf="results/mixes/{mix}/textures/cdf.exr",
+        inverse_cdf="results/mixes/{mix}/textures/inverse_cdf.exr",
+        corners="results/mixes/{mix}/textures/corners.exr",
+        random="results/mixes/{mix}/textures/random.exr",
+        color_tables="results/mixes/{mix}/textures/color_tables.exr",
+    log:
+        "results/logs/mixes/{mix}/mix.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    params:
+        names=mix_setting("paints"),
+        solver=mix_setting("solver"),
+    script:
+        "../../scripts/paint_mix.py"
+
+
+rule paint_ramp:
+    input:
+        material="results/mixes/{mix}/material.npz",
+    output:
+        picture="results/mixes/{mix}/ramp.png",
+    log:
+        "results/logs/mixes/{mix}/ramp.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    params:
+        mode=mix_setting("mode"),
+    script:
+        "../../scripts/paint_ramp.py"
+
+
+rule paint_realise:
+    input:
+        material="results/mixes/{mix}/material.npz",
+        summary="results/mixes/{mix}/material.json",
+    output:
+        cdf="results/mixes/{mix}/realised/{realisation}/textures/cdf.exr",
+        inverse_cdf="results/mixes/{mix}/realised/{realisation}/textures/inverse_cdf.exr",
+        box_corners="results/mixes/{mix}/realised/{realisation}/textures/box_corners.exr",
+        random="results/mixes/{mix}/realised/{realisation}/textures/random.exr",
+        color_table="results/mixes/{mix}/realised/{realisation}/textures/color_table.exr",
+        summary="results/mixes/{mix}/realised/{realisation}/material.json",
+    log:
+        "results/logs/mixes/{mix}/realise_{realisation}.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        weights=realisation_weights,
+        mode=mix_setting("mode"),
+    script:
+        "../../scripts/paint_realise.py"

@@ -261,3 +261,15 @@ properties:
           items:
             type: array
             items: {type: number}
+        mode:
+          description: >-
+            What the weights move (thesis §3.4.4). full - everything; lightness - only the
+            flakes' L* (the rest stays the first paint's); hue - the flakes' a*, b* and the
+            analytic parameters (the flakes' L* stays the first paint's); no_hue - as full, with
+            white flakes (a* = b* = 0).
+          enum: [full, lightness, hue, no_hue]
+          default: full
+        solver:
+          description: Exact LP per slice, network simplex (POT) or CBC through PuLP (the thesis' route).
+          enum: [network_simplex, cbc]
+          default: network_simplex
