@@ -272,3 +272,26 @@ def test_analytic_mixing_refuses_other_lobe_counts(measured):
     )
     with pytest.raises(ValueError, match="lobes"):
         mix_analytic([paints[0], fewer], (0.5, 0.5), ["brown", "blue"])
+
+
+@pytest.mark.parametrize(
+    ("weights", "mode"),
+    [((0.3, 0.7), "full"), ((1.5, -0.5), "full"), ((-0.25, 1.25), "lightness"),
+     ((0.5, 0.5), "hue"), ((1.25, -0.25), "no_hue")],
+)  # fmt: skip
+def test_texture_realisation_equals_the_reference_boxes(statistics, two, weights, mode):
+    """The fast float32 texture path lays out exactly the boxes of realise_corners."""
+    material, _ = two
+    paint = statistics[0]
+    realiser = FlakeRealiser(material, paint.random, paint.offsets, paint.inverse_cdf.shape[1])
+    low, high = realise_corners(material, weights, mode)
+    texture = realiser.box_corners(weights, mode)
+    for row in (0, 5, material.num_rows - 1):
+        rows = slice(int(material.row_offsets[row]), int(material.row_offsets[row + 1]))
+        count = rows.stop - rows.start
+        np.testing.assert_allclose(texture[row, 0 : 2 * count : 2], low[rows], atol=1e-4)
+        np.testing.assert_allclose(texture[row, 1 : 2 * count : 2], high[rows], atol=1e-4)
+        assert np.all(texture[row, 2 * count :] == 0)
+    again = np.full_like(texture, np.nan)
+    assert realiser.box_corners(weights, mode, out=again) is again
+    np.testing.assert_array_equal(again, texture)

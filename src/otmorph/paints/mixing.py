@@ -331,19 +331,69 @@ class FlakeRealiser:
             empty = np.zeros((len(probabilities), 3))
             rows.append((probabilities, empty, empty))
         self.cdf, self.inverse_cdf, _ = flake_textures(rows, self.width, inverse_steps)
+        # Every paint's low and high corners laid out once as two contiguous blocks per
+        # paint, (P, 2, rows, width · 3): a realisation is then a few passes over
+        # contiguous float32 rows into reused buffers, and one interleave into the
+        # texture layout. Broadcasting a 3-vector over (…, 3) instead runs numpy's inner
+        # loop 3 elements at a time, 5–10× slower.
         row_of = np.repeat(np.arange(material.num_rows), counts)
         column = np.arange(len(row_of)) - material.row_offsets[row_of]
-        self._low_index = row_of * 2 * self.width + 2 * column
+        self._rows = material.num_rows
+        corners = np.zeros(
+            (material.num_paints, 2, material.num_rows, self.width, 3), dtype=np.float32
+        )
+        for paint in range(material.num_paints):
+            for corner in range(2):
+                corners[paint, corner, row_of, column] = material.corners[:, paint, corner]
+        self._corners = corners.reshape(material.num_paints, 2 * self._rows, 3 * self.width)
+        self._sum = np.empty((2 * self._rows, 3 * self.width), dtype=np.float32)
+        self._term = np.empty_like(self._sum)
+        self._box = np.empty_like(self._sum)
         self.random = np.asarray(random, dtype=np.float32)
         self.offsets = np.asarray(offsets, dtype=np.float64)
 
-    def box_corners(self, weights, mode: str = "full") -> np.ndarray:
-        """(rows, 2 width, 3) float32: the box-corner texture at ``weights``."""
-        low, high = realise_corners(self.material, weights, mode)
-        texture = np.zeros((self.material.num_rows * 2 * self.width, 3), dtype=np.float32)
-        texture[self._low_index] = low
-        texture[self._low_index + 1] = high
-        return texture.reshape(self.material.num_rows, 2 * self.width, 3)
+    def box_corners(self, weights, mode: str = "full", out: np.ndarray | None = None):
+        """(rows, 2 width, 3) float32: the box-corner texture at ``weights``.
+
+        The boxes of :func:`realise_corners`, computed in float32. With all
+        weights ≥ 0 the corners cannot cross and L* stays ≥ 0, so the swap and
+        the clamp run only when a weight is negative.
+
+        Parameters
+        ----------
+        out : (rows, 2 width, 3) float32, optional
+            Written in place and returned (what an interactive caller reuses).
+        """
+        weights = checked_weights(weights, self.material.num_paints)
+        flake, _ = mode_weights(weights, mode)
+        shape = (self._rows, 2 * self.width, 3)
+        if out is None:
+            out = np.empty(shape, dtype=np.float32)
+        elif out.shape != shape or out.dtype != np.float32 or not out.flags.c_contiguous:
+            raise ValueError(
+                f"out: expected a C-contiguous float32 array of shape {shape}, received "
+                f"{out.dtype} {out.shape}"
+            )
+        tiles = np.tile(flake.astype(np.float32), (1, self.width))  # (P, 3 width)
+        np.multiply(self._corners[0], tiles[0], out=self._sum)
+        for paint in range(1, len(tiles)):
+            np.multiply(self._corners[paint], tiles[paint], out=self._term)
+            self._sum += self._term
+        realised = self._sum.reshape(2, self._rows, self.width, 3)
+        if (weights < 0).any():
+            box = self._box.reshape(2, self._rows, self.width, 3)
+            np.minimum(realised[0], realised[1], out=box[0])
+            np.maximum(realised[0], realised[1], out=box[1])
+            np.maximum(box[..., 0], 0.0, out=box[..., 0])
+            realised = box
+        if mode == "no_hue":
+            realised[..., 1:] = 0.0
+        # interleave low and high corners, one 12-byte colour at a time
+        colour = np.dtype((np.void, 12))
+        texture = out.view(colour).reshape(self._rows, self.width, 2)
+        texture[:, :, 0] = realised[0].view(colour).reshape(self._rows, self.width)
+        texture[:, :, 1] = realised[1].view(colour).reshape(self._rows, self.width)
+        return out
 
     def realise(self, weights, mode: str = "full") -> FlakeTextures:
         """The flake textures of the realisation at ``weights``."""
