@@ -102,13 +102,15 @@ realisers = {name: FlakeRealiser(m, arrays["random"], arrays["offsets"], 500)
 # timed
 FIGURES = {}
 for name, realiser in realisers.items():
-    times = []
-    for step in range(500):
-        t = -0.25 + 1.5 * step / 499
-        started = time.perf_counter()
-        realiser.box_corners((1 - t, t))
-        times.append(time.perf_counter() - started)
-    FIGURES[f"{name} ms"] = f"{1e3 * statistics.median(times):.3f}"
+    texture = realiser.box_corners((1.0, 0.0))  # the buffer an interactive caller reuses
+    for label, (low, high) in (("inside [0, 1]", (0.0, 1.0)), ("extrapolating", (1.05, 1.5))):
+        times = []
+        for step in range(500):
+            t = low + (high - low) * step / 499
+            started = time.perf_counter()
+            realiser.box_corners((1 - t, t), out=texture)
+            times.append(time.perf_counter() - started)
+        FIGURES[f"{name}, {label} ms"] = f"{1e3 * statistics.median(times):.3f}"
 """
 CASES["paint_mix full: 2 paints (brown, blue), 68 slices × 9 levels, file I/O included"] = (
     "PAINTS = ['brown', 'blue']\n" + _MIX
@@ -116,9 +118,47 @@ CASES["paint_mix full: 2 paints (brown, blue), 68 slices × 9 levels, file I/O i
 CASES["paint_mix full: 3 paints (brown, blue, flipflop), file I/O included"] = (
     "PAINTS = ['brown', 'blue', 'flipflop']\n" + _MIX
 )
-CASES["realise a 2-paint full mix: box corners, median per realisation of 500 (one core)"] = (
-    _REALISE
-)
+CASES[
+    "realise a 2-paint full mix: the box-corner texture, median of 500 realisations (one core)"
+] = _REALISE
+
+# Offscreen rendering at 640 × 480 (EGL, Mesa llvmpipe on the CPU): plant points through
+# pyrender, the car-paint shader on a sphere. Median of 10 frames after one warm-up frame.
+_RENDER_POINTS = """
+import statistics, time
+import numpy as np
+from otmorph.render.plant_previews import AnimationFrame, render_frames
+rng = np.random.default_rng(0)
+frames = [AnimationFrame(float(k), rng.random((COUNT, 3), dtype=np.float32),
+                         rng.random((COUNT, 3), dtype=np.float32), k == 0) for k in range(11)]
+# timed
+times, last = [], time.perf_counter()
+for frame, image in render_frames(frames, 640, 480):
+    now = time.perf_counter(); times.append(now - last); last = now
+FIGURES = {"ms per frame (median of 10 after the first)":
+           f"{1e3 * statistics.median(times[1:]):.1f}"}
+"""
+for _count in (20000, 200000):
+    CASES[f"render plant points 640×480, {_count:,} points (pyrender, EGL)"] = (
+        f"COUNT = {_count}\n" + _RENDER_POINTS
+    )
+CASES["render a paint sphere 640×480, car-paint GLSL shader"] = """
+import statistics, time
+from otmorph.io.paints import read_paint_directory
+from otmorph.paints.statistics import paint_statistics
+from otmorph.render.car_paint_renderer import CarPaintRenderer, PaintForRendering
+paint = read_paint_directory(PAINT_FULL)
+textures = paint_statistics(paint.flakes, workers=2)
+renderer = CarPaintRenderer(640, 480)
+renderer.load(PaintForRendering(textures, paint.color_table, paint.diffuse, paint.lobes,
+                                paint.clearcoat_ior, paint.grid))
+renderer.sphere()
+# timed
+times = []
+for _ in range(10):
+    started = time.perf_counter(); renderer.sphere(); times.append(time.perf_counter() - started)
+FIGURES = {"ms per frame (median of 10)": f"{1e3 * statistics.median(times):.1f}"}
+"""
 
 # Segmentation and matching against points per scan: the last two scans of a synthetic
 # "large" sequence (about 301k and 326k points) subsampled to N points each, no labels,

@@ -20,6 +20,9 @@ ROOT = Path(__file__).resolve().parents[1]
 GOLDEN_FILE = ROOT / "tests" / "goldens" / "ci.sha256"
 # Logs hold timings and Snakemake's bookkeeping is its own; everything else is an artifact.
 EXCLUDED_TOP_FOLDERS = ("results/logs",)
+# Offscreen renders (GL rasterisation may differ between Mesa builds) are checked by
+# statistics in the tests instead: every .../render/... folder.
+RENDERED_FOLDER = "/render/"
 SNAKEMAKE_MARKERS = (".snakemake_timestamp",)
 
 
@@ -58,6 +61,7 @@ def artifact_checksums(directory: Path) -> dict[str, str]:
             if (
                 path.is_file()
                 and not relative.startswith(EXCLUDED_TOP_FOLDERS)
+                and RENDERED_FOLDER not in relative
                 and path.name not in SNAKEMAKE_MARKERS
             ):
                 checksums[relative] = sha256_file(path)

@@ -17,4 +17,27 @@ import os
 # variable yourself to override.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+
+def _register_shader_definitions() -> None:
+    """Put otmorph's Sdr shader definitions where USD looks for them.
+
+    USD reads these settings once, when ``pxr`` is first imported, so this runs
+    on importing otmorph (before any ``pxr`` import of ours); the car-paint
+    materials then validate (``ShaderSdrCompliance``). Tf's notice that a
+    setting differs from its default is silenced unless asked for.
+    """
+    folder = os.path.join(os.path.dirname(os.path.abspath(__file__)), "shaders")
+    paths = [p for p in os.environ.get("PXR_SDR_FS_PLUGIN_SEARCH_PATHS", "").split(os.pathsep) if p]
+    if folder not in paths:
+        os.environ["PXR_SDR_FS_PLUGIN_SEARCH_PATHS"] = os.pathsep.join([*paths, folder])
+    extensions = [
+        e for e in os.environ.get("PXR_SDR_FS_PLUGIN_ALLOWED_EXTS", "").split(os.pathsep) if e
+    ]
+    if "usda" not in extensions:
+        os.environ["PXR_SDR_FS_PLUGIN_ALLOWED_EXTS"] = os.pathsep.join([*extensions, "usda"])
+    os.environ.setdefault("TF_ENV_SETTING_ALERTS_ENABLED", "0")
+
+
+_register_shader_definitions()
+
 __version__ = "0.1.0"

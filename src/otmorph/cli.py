@@ -160,6 +160,92 @@ def _paint_realise(arguments):
     }
 
 
+def _plant_export(arguments):
+    from otmorph.stages.plant_export import export_plant_animation
+
+    return export_plant_animation, {
+        "sequence": arguments.sequence,
+        "transports": arguments.transports,
+        "segment_arrays": arguments.segments,
+        "sequence_summary": arguments.sequence_summary,
+        "frames_per_time_unit": arguments.frames_per_time_unit,
+        "settings": {
+            "meters_per_unit": arguments.meters_per_unit,
+            "point_width_factor": arguments.point_width_factor,
+        },
+        "output_usd": arguments.output,
+        "output_summary": f"{arguments.output}.json",
+    }
+
+
+def _plant_render(arguments):
+    from otmorph.stages.plant_render import render_plant_previews
+
+    folder = Path(arguments.output_directory)
+    return render_plant_previews, {
+        "animation": arguments.animation,
+        "width": arguments.width,
+        "height": arguments.height,
+        "output_frames": folder / "frames",
+        "output_gif": folder / "animation.gif",
+        "output_sheet": folder / "contact_sheet.png",
+    }
+
+
+def _paint_export(arguments):
+    from otmorph.stages.material_export import export_mix_material, export_paint_material
+
+    folder = Path(arguments.folder)
+    outputs = {"output_usda": folder / "material.usda", "output_usdz": folder / "material.usdz"}
+    textures = {name: folder / "textures" / f"{name}.exr" for name in ("cdf", "box_corners")}
+    if arguments.ingest is None:  # a realised mix: material.json and the colour table are there
+        textures["color_table"] = folder / "textures" / "color_table.exr"
+        return export_mix_material, {
+            "mix": arguments.name or folder.parent.parent.name,
+            "realised_summary": folder / "material.json",
+            "textures": textures,
+            **outputs,
+        }
+    ingest = Path(arguments.ingest)
+    return export_paint_material, {
+        "paint": arguments.name or folder.parent.name,
+        "ingest": ingest / "flakes.npz",
+        "paint_summary": ingest / "paint.json",
+        "statistics_summary": folder / "stats.json",
+        "textures": textures,
+        "output_color_table": folder / "textures" / "color_table.exr",
+        **outputs,
+    }
+
+
+def _paint_render(arguments):
+    from otmorph.stages.paint_render import render_mix, render_paint
+
+    output = Path(arguments.output_directory)
+    if arguments.mix:
+        mix = Path(arguments.mix)
+        return render_mix, {
+            "mix": mix.name,
+            "material": mix / "material.npz",
+            "mix_summary": mix / "material.json",
+            "mode": arguments.mode,
+            "output_picture": output / "spheres.png",
+        }
+    paint = Path(arguments.paint)
+    return render_paint, {
+        "paint": paint.name,
+        "statistics_summary": paint / "stats" / "stats.json",
+        "textures": {
+            name: paint / "stats" / "textures" / f"{name}.exr"
+            for name in ("cdf", "inverse_cdf", "box_corners", "random")
+        },
+        "paint_summary": paint / "ingest" / "paint.json",
+        "ingest": paint / "ingest" / "flakes.npz",
+        "output_picture": output / "sphere.png",
+        "output_summary": output / "shader_check.json",
+    }
+
+
 def _align(arguments):
     from otmorph.stages.plants import align_sequence
 
@@ -438,6 +524,57 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--output-arrays", required=True)
     command.add_argument("--output-summary", required=True)
     command.set_defaults(stage=_ot_solve)
+
+    command = commands.add_parser(
+        "plant-export", help="the animation of a sequence as one USD points stage"
+    )
+    command.add_argument("--sequence", required=True, help="the name recorded in the file")
+    command.add_argument("--sequence-summary", required=True, help="ingest sequence.json")
+    command.add_argument("--segments", nargs="+", required=True, help="segment .npz per scan")
+    command.add_argument(
+        "--transports", nargs="+", required=True, help="ot-solve .npz per successive pair"
+    )
+    command.add_argument("--frames-per-time-unit", type=float, default=4.0)
+    command.add_argument("--meters-per-unit", type=float, default=1.0)
+    command.add_argument("--point-width-factor", type=float, default=1.0)
+    command.add_argument(
+        "--output", required=True, help=".usdc or .usda to write (and <output>.json)"
+    )
+    command.set_defaults(stage=_plant_export)
+
+    command = commands.add_parser(
+        "plant-render", help="offscreen previews (frames, GIF, contact sheet) of a plant USD"
+    )
+    command.add_argument("animation", help="a plant-export .usdc/.usda")
+    command.add_argument("--width", type=int, default=640)
+    command.add_argument("--height", type=int, default=480)
+    command.add_argument(
+        "--output-directory", required=True, help="gets frames/, animation.gif, contact_sheet.png"
+    )
+    command.set_defaults(stage=_plant_render)
+
+    command = commands.add_parser(
+        "paint-export", help="a USD car-paint material (and .usdz) beside a texture bundle"
+    )
+    command.add_argument(
+        "folder", help="a paint-stats output folder, or a paint-realise output folder"
+    )
+    command.add_argument(
+        "--ingest", help="the paint's paint-ingest folder (flakes.npz, paint.json); "
+        "leave out for a realised mix",
+    )  # fmt: skip
+    command.add_argument("--name", help="the paint's or mix's name (default: from the folder)")
+    command.set_defaults(stage=_paint_export)
+
+    command = commands.add_parser(
+        "paint-render", help="spheres drawn with the car-paint shader (a paint, or a mix's row)"
+    )
+    source = command.add_mutually_exclusive_group(required=True)
+    source.add_argument("--paint", help="a folder laid out like results/paints/<paint>")
+    source.add_argument("--mix", help="a paint-mix output folder")
+    command.add_argument("--mode", choices=MIX_MODES, default="full", help="for --mix")
+    command.add_argument("--output-directory", required=True)
+    command.set_defaults(stage=_paint_render)
 
     command = commands.add_parser(
         "check-config", help="validate a workflow config against the schema, and its paths"

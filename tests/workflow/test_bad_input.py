@@ -16,6 +16,7 @@ from otmorph.io.paints import write_paint_directory
 from otmorph.io.ply import ply_bytes
 from otmorph.synthetic.paints import synthetic_paint
 from tests.conftest import run_snakemake
+from tests.goldens import SNAKEMAKE_MARKERS
 
 pytestmark = pytest.mark.workflow
 
@@ -101,7 +102,9 @@ def test_bad_scan(tmp_path, rng, paint, case):
     ingest = tmp_path / "results/plants/bad/ingest"
     assert not (ingest / "scan_001.npz").exists() and not (ingest / "scan_001.json").exists()
     assert not (ingest / "sequence.json").exists()
-    assert not [p for p in (tmp_path / "results").rglob(".*")]  # no temporary leftovers
+    # no temporary leftovers (Snakemake marks a finished directory output itself)
+    hidden = [p for p in (tmp_path / "results").rglob(".*") if p.name not in SNAKEMAKE_MARKERS]
+    assert not hidden
     assert (tmp_path / "results/plants/good/ingest/sequence.json").is_file()
     assert (tmp_path / "results/paints/paint/ingest/paint.json").is_file()
 

@@ -51,6 +51,8 @@ def test_goldens_cover_every_stage(default_run):
         "textures",
         "ramp.png",
         "realised",
+        "animation.usdc",
+        "animation.usdc.json",
     }
 
 
@@ -155,6 +157,104 @@ def test_mixes_transport_every_row_and_realise_the_paints(default_run):
     assert three["memory"]["interpolatable_bytes"] > summary["memory"]["interpolatable_bytes"]
     ramp = read_image(mix / "ramp.png")
     assert ramp.shape[1] == 7 * 96 + 6 * 4
+
+
+@pytest.mark.parametrize("sequence", ["sapling", "shedding", "seedling"])
+def test_usd_animation_validates_and_shows_every_scan_at_its_time_code(default_run, sequence):
+    from pxr import Usd, UsdGeom
+
+    from otmorph.io.usd import point_sample_lengths, read_points, validate_usd
+
+    path = default_run / f"results/plants/{sequence}/animation.usdc"
+    assert validate_usd(path) == []
+    for row in point_sample_lengths(path):
+        counts = {row[name] for name in ("widths", "ids", "displayColor", "displayOpacity")}
+        assert counts == {row["points"]} and row["extent"] == 2
+    stage = Usd.Stage.Open(str(path))
+    assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
+    assert stage.GetTimeCodesPerSecond() == 24 and stage.GetDefaultPrim().IsValid()
+    scans = stage.GetRootLayer().customLayerData["otmorph"]["scans"]
+    aligned = read_npz(default_run / f"results/plants/{sequence}/align/aligned.npz")
+    assert len(scans) == 4
+    for index, scan in scans.items():
+        assert scan["path"] == f"resources/synthetic/plants/{sequence}/scan_{index}.ply"
+        shown = np.unique(read_points(path, scan["timeCode"]), axis=0)
+        expected = np.unique(aligned[f"points_{index}"].astype(np.float32), axis=0)
+        np.testing.assert_array_equal(shown, expected)
+    assert stage.GetEndTimeCode() == scans["003"]["timeCode"]
+
+
+def test_every_paint_and_realised_mix_is_a_valid_usd_material(default_run):
+    import zipfile
+
+    from otmorph.io.usd import validate_usd
+
+    folders = [default_run / f"results/paints/{paint}/stats" for paint in ("brown", "blue")]
+    folders += [
+        default_run / f"results/mixes/brown_blue/realised/{index}" for index in range(4)
+    ] + [default_run / "results/mixes/three_paints/realised/0"]
+    for folder in folders:
+        for name in ("material.usda", "material.usdz"):
+            assert validate_usd(folder / name) == [], folder / name
+        members = zipfile.ZipFile(folder / "material.usdz").namelist()
+        assert members[0] == "material.usda" and "textures/box_corners.exr" in members
+    text = (default_run / "results/mixes/brown_blue/realised/1/material.usda").read_text()
+    assert "brown 0.5, blue 0.5" in text and "@./textures/box_corners.exr@" in text
+
+
+@pytest.mark.parametrize("sequence", ["sapling", "shedding"])
+def test_plant_previews_show_every_frame_with_the_scans_on_grey(default_run, sequence):
+    from PIL import Image
+
+    from otmorph.io.images import read_image
+
+    folder = default_run / f"results/plants/{sequence}/render"
+    summary = json.loads(
+        (default_run / f"results/plants/{sequence}/animation.usdc.json").read_text()
+    )
+    codes = range(int(summary["start_time_code"]), int(summary["end_time_code"]) + 1)
+    frames = sorted((folder / "frames").glob("frame_*.png"))
+    assert [path.name for path in frames] == [f"frame_{code:04d}.png" for code in codes]
+    scan_codes = {scan["time_code"] for scan in summary["scans"]}
+    for code, path in zip(codes, frames, strict=True):
+        image = read_image(path)
+        assert image.shape == (480, 640, 3)
+        corner = image[0, 0]
+        expected = 0.78 if code in scan_codes else 1.0
+        np.testing.assert_allclose(corner, expected, atol=0.01)
+        plant = np.any(np.abs(image - corner) > 0.05, axis=-1).mean()
+        assert 0.002 < plant < 0.5, (path.name, plant)
+    with Image.open(folder / "animation.gif") as gif:
+        assert gif.n_frames == len(frames)
+    assert read_image(folder / "contact_sheet.png").shape[1] == 6 * 160 + 7 * 4
+
+
+def test_paint_spheres_render_and_the_shader_matches_the_reference(default_run):
+    from otmorph.io.images import read_image
+
+    for paint in ("brown", "blue", "flipflop"):
+        folder = default_run / f"results/paints/{paint}/render"
+        assert read_image(folder / "sphere.png").shape == (256, 256, 3)
+        check = json.loads((folder / "shader_check.json").read_text())["shader_vs_reference"]
+        assert all(entry["max_abs_difference"] < 1e-4 for entry in check)
+    row = read_image(default_run / "results/mixes/brown_blue/render/spheres.png")
+    assert row.shape == (256, 7 * 256 + 6 * 4, 3)
+    # the blue end is bluer than the brown end
+    first, last = (
+        row[:, :256].reshape(-1, 3).mean(axis=0),
+        row[:, -256:].reshape(-1, 3).mean(axis=0),
+    )
+    assert last[2] - last[0] > first[2] - first[0]
+
+
+def test_the_report_gathers_the_pictures(default_run, tmp_path):
+    result = run_snakemake(
+        default_run, "--configfile", str(ROOT / "config.yaml"), "--report", str(tmp_path / "r.html")
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    html = (tmp_path / "r.html").read_text(encoding="utf-8", errors="replace")
+    for text in ("contact sheet", "segmentation", "spheres", "ramp of flake slices", "evaluation"):
+        assert text in html, text
 
 
 def test_a_second_run_has_nothing_to_do(default_run):

@@ -30,6 +30,7 @@ wildcard_constraints:
     paint=names_pattern(config["paints"]),
     mix=names_pattern(config["mixes"]),
     realisation=r"\d+",
+    usd_format="usdc|usda",
     synthetic_sequence=names_pattern(SYNTHETIC["plants"]),
     synthetic_paint=names_pattern(SYNTHETIC["paints"]),
     index=r"\d{3}",
@@ -191,15 +192,25 @@ def final_outputs():
             "results/plants/{sequence}/transport/{source}_{target}.json", sequence, 1
         )
         outputs.append(f"results/plants/{sequence}/frames/frames.json")
+        usd_format = config["plants"][sequence]["export"]["format"]
+        outputs.append(f"results/plants/{sequence}/animation.{usd_format}")
+        outputs.append(f"results/plants/{sequence}/render/contact_sheet.png")
         if len(indices) >= 3:
             outputs.append(f"results/plants/{sequence}/evaluation.json")
             outputs.append(f"results/plants/{sequence}/evaluation.png")
     outputs += expand("results/paints/{paint}/stats/stats.json", paint=config["paints"])
+    outputs += expand(
+        "results/paints/{paint}/stats/material.usdz", paint=config["paints"]
+    )
+    outputs += expand(
+        "results/paints/{paint}/render/sphere.png", paint=config["paints"]
+    )
     for mix, entry in config["mixes"].items():
         outputs.append(f"results/mixes/{mix}/material.json")
         outputs.append(f"results/mixes/{mix}/ramp.png")
+        outputs.append(f"results/mixes/{mix}/render/spheres.png")
         outputs += [
-            f"results/mixes/{mix}/realised/{index}/material.json"
+            f"results/mixes/{mix}/realised/{index}/material.usdz"
             for index in range(len(entry["weights"]))
         ]
     return outputs

@@ -29,7 +29,13 @@ rule paint_stats:
         box_corners="results/paints/{paint}/stats/textures/box_corners.exr",
         random="results/paints/{paint}/stats/textures/random.exr",
         summary="results/paints/{paint}/stats/stats.json",
-        picture="results/paints/{paint}/stats/comparison.png",
+        picture=report(
+            "results/paints/{paint}/stats/comparison.png",
+            caption="../report/paint_comparison.rst",
+            category="Paints",
+            subcategory="{paint}",
+            labels={"figure": "statistics: original | reconstruction"},
+        ),
         clusters="results/paints/{paint}/stats/clusters.npz",
     log:
         "results/logs/paints/{paint}/stats.log",
@@ -82,7 +88,13 @@ rule paint_ramp:
     input:
         material="results/mixes/{mix}/material.npz",
     output:
-        picture="results/mixes/{mix}/ramp.png",
+        picture=report(
+            "results/mixes/{mix}/ramp.png",
+            caption="../report/mix_ramp.rst",
+            category="Mixes",
+            subcategory="{mix}",
+            labels={"figure": "ramp of flake slices"},
+        ),
     log:
         "results/logs/mixes/{mix}/ramp.log",
     conda:
@@ -121,3 +133,107 @@ rule paint_realise:
         mode=mix_setting("mode"),
     script:
         "../../scripts/paint_realise.py"
+
+
+rule paint_export:
+    input:
+        ingest="results/paints/{paint}/ingest/flakes.npz",
+        paint_summary="results/paints/{paint}/ingest/paint.json",
+        statistics_summary="results/paints/{paint}/stats/stats.json",
+        cdf="results/paints/{paint}/stats/textures/cdf.exr",
+        inverse_cdf="results/paints/{paint}/stats/textures/inverse_cdf.exr",
+        box_corners="results/paints/{paint}/stats/textures/box_corners.exr",
+        random="results/paints/{paint}/stats/textures/random.exr",
+    output:
+        color_table="results/paints/{paint}/stats/textures/color_table.exr",
+        usda="results/paints/{paint}/stats/material.usda",
+        usdz="results/paints/{paint}/stats/material.usdz",
+    log:
+        "results/logs/paints/{paint}/export.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../../scripts/paint_export.py"
+
+
+rule mix_export:
+    input:
+        summary="results/mixes/{mix}/realised/{realisation}/material.json",
+        cdf="results/mixes/{mix}/realised/{realisation}/textures/cdf.exr",
+        inverse_cdf="results/mixes/{mix}/realised/{realisation}/textures/inverse_cdf.exr",
+        box_corners="results/mixes/{mix}/realised/{realisation}/textures/box_corners.exr",
+        random="results/mixes/{mix}/realised/{realisation}/textures/random.exr",
+        color_table="results/mixes/{mix}/realised/{realisation}/textures/color_table.exr",
+    output:
+        usda="results/mixes/{mix}/realised/{realisation}/material.usda",
+        usdz="results/mixes/{mix}/realised/{realisation}/material.usdz",
+    log:
+        "results/logs/mixes/{mix}/export_{realisation}.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../../scripts/mix_export.py"
+
+
+rule paint_render:
+    input:
+        statistics_summary="results/paints/{paint}/stats/stats.json",
+        paint_summary="results/paints/{paint}/ingest/paint.json",
+        ingest="results/paints/{paint}/ingest/flakes.npz",
+        cdf="results/paints/{paint}/stats/textures/cdf.exr",
+        inverse_cdf="results/paints/{paint}/stats/textures/inverse_cdf.exr",
+        box_corners="results/paints/{paint}/stats/textures/box_corners.exr",
+        random="results/paints/{paint}/stats/textures/random.exr",
+    output:
+        picture=report(
+            "results/paints/{paint}/render/sphere.png",
+            caption="../report/paint_sphere.rst",
+            category="Paints",
+            subcategory="{paint}",
+            labels={"figure": "sphere"},
+        ),
+        summary="results/paints/{paint}/render/shader_check.json",
+    log:
+        "results/logs/paints/{paint}/render.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../../scripts/paint_render.py"
+
+
+rule mix_render:
+    input:
+        material="results/mixes/{mix}/material.npz",
+        summary="results/mixes/{mix}/material.json",
+    output:
+        picture=report(
+            "results/mixes/{mix}/render/spheres.png",
+            caption="../report/mix_spheres.rst",
+            category="Mixes",
+            subcategory="{mix}",
+            labels={"figure": "spheres"},
+        ),
+    log:
+        "results/logs/mixes/{mix}/render.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    params:
+        mode=mix_setting("mode"),
+    script:
+        "../../scripts/mix_render.py"

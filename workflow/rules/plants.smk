@@ -73,7 +73,13 @@ rule segment:
     output:
         arrays="results/plants/{sequence}/segment/scan_{index}.npz",
         summary="results/plants/{sequence}/segment/scan_{index}.json",
-        picture="results/plants/{sequence}/segment/scan_{index}.png",
+        picture=report(
+            "results/plants/{sequence}/segment/scan_{index}.png",
+            caption="../report/segmentation.rst",
+            category="Plants",
+            subcategory="{sequence}",
+            labels={"figure": "segmentation", "scan": "{index}"},
+        ),
     log:
         "results/logs/plants/{sequence}/segment/scan_{index}.log",
     conda:
@@ -159,6 +165,70 @@ rule frames:
         "../../scripts/frames.py"
 
 
+rule plant_export:
+    input:
+        transports=successive_transports,
+        segments=lambda wildcards: expand(
+            "results/plants/{sequence}/segment/scan_{index}.npz",
+            sequence=wildcards.sequence,
+            index=scan_indices(wildcards.sequence),
+        ),
+        sequence="results/plants/{sequence}/ingest/sequence.json",
+    output:
+        usd="results/plants/{sequence}/animation.{usd_format}",
+        summary="results/plants/{sequence}/animation.{usd_format}.json",
+    log:
+        "results/logs/plants/{sequence}/export_{usd_format}.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=8000,
+        runtime=30,
+    params:
+        frames_per_time_unit=sequence_setting("frames_per_time_unit"),
+        settings=sequence_setting("export"),
+    script:
+        "../../scripts/plant_export.py"
+
+
+rule plant_render:
+    input:
+        animation=lambda wildcards: "results/plants/{sequence}/animation.{format}".format(
+            sequence=wildcards.sequence,
+            format=config["plants"][wildcards.sequence]["export"]["format"],
+        ),
+    output:
+        frames=directory("results/plants/{sequence}/render/frames"),
+        gif=report(
+            "results/plants/{sequence}/render/animation.gif",
+            caption="../report/animation.rst",
+            category="Plants",
+            subcategory="{sequence}",
+            labels={"figure": "animation"},
+        ),
+        sheet=report(
+            "results/plants/{sequence}/render/contact_sheet.png",
+            caption="../report/contact_sheet.rst",
+            category="Plants",
+            subcategory="{sequence}",
+            labels={"figure": "contact sheet"},
+        ),
+    log:
+        "results/logs/plants/{sequence}/render.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    params:
+        width=640,
+        height=480,
+    script:
+        "../../scripts/plant_render.py"
+
+
 rule evaluate:
     input:
         aligned="results/plants/{sequence}/align/aligned.npz",
@@ -166,8 +236,20 @@ rule evaluate:
         transports=skip_transports,
         truths=synthetic_truths,
     output:
-        summary="results/plants/{sequence}/evaluation.json",
-        picture="results/plants/{sequence}/evaluation.png",
+        summary=report(
+            "results/plants/{sequence}/evaluation.json",
+            caption="../report/evaluation_table.rst",
+            category="Plants",
+            subcategory="{sequence}",
+            labels={"figure": "evaluation (table)"},
+        ),
+        picture=report(
+            "results/plants/{sequence}/evaluation.png",
+            caption="../report/evaluation_figure.rst",
+            category="Plants",
+            subcategory="{sequence}",
+            labels={"figure": "evaluation"},
+        ),
     log:
         "results/logs/plants/{sequence}/evaluate.log",
     conda:

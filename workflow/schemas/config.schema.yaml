@@ -208,6 +208,26 @@ properties:
           type: number
           exclusiveMinimum: 0
           default: 4
+        export:
+          description: The USD animation (results/plants/<sequence>/animation.<format>).
+          type: object
+          additionalProperties: false
+          default: {}
+          properties:
+            format:
+              description: usdc (binary, compact) or usda (text, for reading and small cases).
+              enum: [usdc, usda]
+              default: usdc
+            meters_per_unit:
+              description: Length of one scan unit in metres (USD metersPerUnit).
+              type: number
+              exclusiveMinimum: 0
+              default: 1.0
+            point_width_factor:
+              description: Point diameter as a multiple of the first scan's median nearest-neighbour spacing.
+              type: number
+              exclusiveMinimum: 0
+              default: 1.0
   paints:
     description: Measured paints, each a paint directory.
     type: object

@@ -17,6 +17,8 @@ from otmorph.paints.color import lab_to_linear_rgb
 from otmorph.paints.slice_grid import SliceGrid
 from otmorph.paints.statistics import FlakeTextures, cluster_of
 
+LOOKUPS = ("cdf", "inverse_cdf")
+
 
 def reconstruct_slice(
     statistics: FlakeTextures,
@@ -24,6 +26,7 @@ def reconstruct_slice(
     level: int = 0,
     size=None,
     return_clusters: bool = False,
+    lookup: str = "cdf",
 ):
     """Slice ``slice_index`` at mip ``level``, (height, width, 3) linear RGB.
 
@@ -34,7 +37,15 @@ def reconstruct_slice(
         random texture repeats.
     return_clusters : bool
         Also return the (height, width) cluster index of every pixel.
+    lookup : {"cdf", "inverse_cdf"}
+        How the random value picks the cluster: walking the CDF row (exact,
+        Golla and Klein's shader), or reading the inverse-CDF texture at step
+        ⌊r · steps⌋ (the thesis' faster shader, §3.3.2; what otmorph's GLSL
+        shader does — a value within a step of a CDF boundary can pick the
+        neighbouring cluster).
     """
+    if lookup not in LOOKUPS:
+        raise ValueError(f"lookup: expected one of {LOOKUPS}, received {lookup!r}")
     if not 0 <= level < len(statistics.sizes):
         raise ValueError(f"level: expected 0 … {len(statistics.sizes) - 1}, received {level}")
     if not 0 <= slice_index < statistics.num_slices:
@@ -49,7 +60,12 @@ def reconstruct_slice(
     uu, vv = np.meshgrid(u, v)
     row = statistics.row(level, slice_index)
     pick = _read(statistics.random, uu, vv)
-    cluster = cluster_of(statistics.cdf[row], pick)
+    if lookup == "cdf":
+        cluster = cluster_of(statistics.cdf[row], pick)
+    else:
+        steps = statistics.inverse_cdf.shape[1]
+        step = np.minimum(np.floor(pick * steps).astype(np.int64), steps - 1)
+        cluster = statistics.inverse_cdf[row, step].astype(np.int64)
     low = statistics.box_corners[row, 2 * cluster].astype(np.float64)
     high = statistics.box_corners[row, 2 * cluster + 1].astype(np.float64)
     inside = np.stack(
@@ -66,6 +82,7 @@ def reconstruct_at_angles(
     theta_i: float,
     level: int = 0,
     size=None,
+    lookup: str = "cdf",
 ) -> np.ndarray:
     """Flake colours at (θ_F, θ_I) in radians: the bilinear blend of the 4 nearest slices.
 
@@ -87,14 +104,20 @@ def reconstruct_at_angles(
         weight_f = position_f - column_low
         for column, weight in ((column_low, 1.0 - weight_f), (column_high, weight_f)):
             if weight > 0.0:
-                colors = reconstruct_slice(statistics, first + column, level, size)
+                colors = reconstruct_slice(statistics, first + column, level, size, lookup=lookup)
                 blended = blended + row_weight * weight * colors
     return blended
+
+
+# Reads are nudged this far (in texels) past the coordinate: the pixel centres of lower mip
+# levels fall exactly on texel edges of the random texture, where float32 on the GPU and
+# float64 here would otherwise round to different texels.
+TEXEL_NUDGE = 1e-3
 
 
 def _read(texture: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Nearest-texel reads with repeat wrapping at texture coordinates (u, v)."""
     size_v, size_u = texture.shape
-    columns = np.floor(np.mod(u, 1.0) * size_u).astype(np.int64) % size_u
-    rows = np.floor(np.mod(v, 1.0) * size_v).astype(np.int64) % size_v
+    columns = np.floor(np.mod(u, 1.0) * size_u + TEXEL_NUDGE).astype(np.int64) % size_u
+    rows = np.floor(np.mod(v, 1.0) * size_v + TEXEL_NUDGE).astype(np.int64) % size_v
     return texture[rows, columns].astype(np.float64)
