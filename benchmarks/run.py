@@ -460,7 +460,8 @@ def main() -> None:
             check=True,
         )
         paints_full = f"{paint_folder}/paints"
-        _prepare_paints(paints_full)
+        if any("PAINTS_FULL" in code for code in cases.values()):  # minutes: only when used
+            _prepare_paints(paints_full)
         rows = []
         for name, code in cases.items():
             runs = [run_case(code, paint_full, paints_full) for _ in range(arguments.repeats)]

@@ -59,6 +59,7 @@ dependencies:
       - open3d==0.20.0
       - OpenImageIO==3.2.2.0
       - packaging==25.0
+      - pandas==3.1.2
       - parso==0.8.8
       - pathspec==1.1.1
       - pexpect==4.9.0
@@ -79,6 +80,7 @@ dependencies:
       - PyOpenGL==3.1.0
       - pyrender==0.1.45
       - pytest==9.2.0
+      - python-dateutil==4.0.0
       - pytokens==0.4.1
       - PyYAML==6.0.4
       - referencing==0.37.0
@@ -93,6 +95,8 @@ dependencies:
       - smmap==5.0.3
       - snakefmt==2.1.0
       - snakemake==9.27.1
+      - snakemake-executor-plugin-slurm==2.8.0
+      - snakemake-executor-plugin-slurm-jobstep==0.6.1
       - snakemake-interface-common==1.23.0
       - snakemake-interface-executor-plugins==9.4.0
       - snakemake-interface-logger-plugins==2.1.0
@@ -110,6 +114,7 @@ dependencies:
       - trimesh==5.2.5
       - typing-inspection==0.4.5
       - typing_extensions==4.16.0
+      - tzdata==2026.6
       - urllib3==2.8.0
       - usd-core==26.11
       - wcwidth==0.9.6

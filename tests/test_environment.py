@@ -2,6 +2,9 @@
 
 import re
 
+import pytest
+import yaml
+
 from tests.conftest import ROOT
 from tools.write_conda_env import conda_environment
 
@@ -43,6 +46,36 @@ def test_every_rule_names_an_environment():
     for rules in (ROOT / "workflow/rules").glob("*.smk"):
         text = rules.read_text()
         assert text.count("\nrule ") == text.count("conda:"), rules.name
+        assert text.count("conda:") == text.count("        ENVIRONMENT\n"), rules.name
+
+
+@pytest.mark.parametrize("name", ["Dockerfile", "otmorph.def"])
+def test_container_definitions_install_the_lock_and_the_system_libraries(name):
+    """What can be checked without a container engine: the recipe's parts and pins."""
+    text = (ROOT / "containers" / name).read_text()
+    if name == "Dockerfile":
+        instructions = [line for line in text.splitlines() if line and not line.startswith("#")]
+        assert instructions[0] == "FROM debian:12-slim"
+    else:
+        assert "Bootstrap: docker" in text and "From: debian:12-slim" in text
+        for section in ("%files", "%environment", "%post", "%test"):
+            assert section in text, section
+    assert "--no-deps -r /src/otmorph/requirements.lock" in text
+    for package in ("libusb-1.0-0", "libegl1", "libegl-mesa0", "libgl1-mesa-dri", "libosmesa6"):
+        assert package in text, package
+    # the same pip and setuptools as the Makefile
+    makefile = (ROOT / "Makefile").read_text()
+    for pin in re.findall(r"(pip==[0-9.]+|setuptools==[0-9.]+)", makefile):
+        assert pin in text, pin
+
+
+def test_the_slurm_profile_names_the_executor_and_a_status_command_that_works_without_accounting():
+    profile = yaml.safe_load((ROOT / "workflow/profiles/slurm/config.yaml").read_text())
+    assert profile["executor"] == "slurm"
+    assert profile["slurm-status-command"] == "squeue"
+    # 3 × the first-check delay below slurm's default MinJobAge (300 s)
+    assert 3 * profile["slurm-init-seconds-before-status-checks"] < 300
+    assert {"mem_mb", "runtime"} <= set(profile["default-resources"])
 
 
 OFFSCREEN_SCRIPT = """
