@@ -69,3 +69,15 @@ def test_artifacts_get_ordinary_permissions(tmp_path, monkeypatch):
     monkeypatch.setattr(artifacts, "_UMASK", 0o022)
     artifacts.write_json(tmp_path / "a.json", {"x": 1})
     assert (tmp_path / "a.json").stat().st_mode & 0o777 == 0o644  # not mkstemp's 0600
+
+
+def test_a_killed_writers_leftover_goes_with_the_next_write(tmp_path):
+    from otmorph.io.artifacts import write_bytes
+
+    leftover = tmp_path / ".a.json.x8k2p1.json"  # what mkstemp leaves when SIGKILL strikes
+    leftover.write_bytes(b"half")
+    other = tmp_path / ".b.json.x8k2p1.json"
+    other.write_bytes(b"someone else's")
+    write_bytes(tmp_path / "a.json", b"{}")
+    assert not leftover.exists() and other.exists()
+    assert (tmp_path / "a.json").read_bytes() == b"{}"

@@ -1,6 +1,11 @@
 """The default workflow run on the embedded synthetic dataset: goldens, outputs, reruns."""
 
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -13,11 +18,55 @@ from tests.goldens import artifact_checksums, read_goldens, run_default_workflow
 pytestmark = pytest.mark.workflow
 
 
+def _paint_statistics_running(directory):
+    """A paint_stats job has started writing its log but not its stats.json."""
+    for log in (directory / "results/logs/paints").glob("*/stats.log"):
+        if (
+            "starting" in log.read_text()
+            and not (directory / f"results/paints/{log.parent.name}/stats/stats.json").exists()
+        ):
+            return True
+    return False
+
+
+def _transport_running(directory):
+    """Some but not all point-pair artifacts of the transport stage are written."""
+    done = list((directory / "results/plants").glob("*/transport/*.npz"))
+    return 0 < len(done) < 15
+
+
+INTERRUPTIONS = {"paint statistics": _paint_statistics_running, "transport": _transport_running}
+
+
 @pytest.fixture(scope="module")
 def default_run(tmp_path_factory):
+    """The default run, killed with SIGKILL in the paint statistics and in the transport
+    stage and each time run again: the tests below check that it is the golden run."""
     directory = tmp_path_factory.mktemp("default_run")
+    command = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile"),
+               "--cores", "2", "--configfile", str(ROOT / "config.yaml"), "--quiet"]  # fmt: skip
+    killed = []
+    for name, running in INTERRUPTIONS.items():
+        process = subprocess.Popen(
+            command, cwd=directory, start_new_session=True,
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        deadline = time.monotonic() + 600
+        while process.poll() is None and not running(directory) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            killed.append(name)
+        process.wait()
+        # what a user does after a kill: the lock it left goes first
+        subprocess.run([*command, "--unlock"], cwd=directory, capture_output=True, check=True)
     run_default_workflow(directory)
+    directory.joinpath(".killed").write_text(",".join(killed))
     return directory
+
+
+def test_the_default_run_was_killed_in_both_stages_and_rerun(default_run):
+    assert default_run.joinpath(".killed").read_text().split(",") == list(INTERRUPTIONS)
 
 
 def test_every_artifact_matches_its_golden_checksum(default_run):
@@ -361,11 +410,11 @@ def test_frames_show_every_scan_at_its_time(default_run):
                 (default_run / f"results/plants/{sequence}/ingest/sequence.json").read_text()
             )["scans"]
         ]
-        for index, time in enumerate(times):
+        for index, scan_time in enumerate(times):
             (frame,) = [
                 f
                 for f in summary["frames"]
-                if f["time"] == time and (f["t"] == 0.0 or index == len(times) - 1)
+                if f["time"] == scan_time and (f["t"] == 0.0 or index == len(times) - 1)
             ]
             positions = frames[f"positions_{frame['frame']:04d}"]
             assert len(positions) == frame["points"]

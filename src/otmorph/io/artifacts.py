@@ -13,6 +13,7 @@ Every stage writes through these helpers so that
 from __future__ import annotations
 
 import contextlib
+import glob
 import hashlib
 import io
 import json
@@ -58,10 +59,15 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
 
     Notes
     -----
-    On an exception the temporary file is removed and ``path`` is untouched.
+    On an exception the temporary file is removed and ``path`` is untouched;
+    temporary files of ``path`` left by a killed writer are removed first.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    # A writer killed with SIGKILL leaves its temporary file behind; the next write of the
+    # same artifact (one job per output under Snakemake) removes it.
+    for stale in path.parent.glob(f".{glob.escape(path.name)}.*"):
+        stale.unlink(missing_ok=True)
     handle, temporary = tempfile.mkstemp(
         prefix=f".{path.name}.",
         suffix=suffix if suffix is not None else path.suffix,

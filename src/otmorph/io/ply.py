@@ -97,6 +97,12 @@ def read_ply_header(path: str | Path) -> PlyHeader:
                 elements[-1].has_lists = True
                 elements[-1].properties.append((words[-1], "list"))
             elif len(words) == 3 and words[1] in _SCALAR_TYPES:
+                if any(name == words[2] for name, _ in elements[-1].properties):
+                    raise InputFileError(
+                        path,
+                        f"property '{words[2]}' of element '{elements[-1].name}' repeats on "
+                        f"header line {number}",
+                    )
                 elements[-1].properties.append((words[2], _SCALAR_TYPES[words[1]]))
             else:
                 raise InputFileError(path, f"unsupported property on header line {number}: {raw!r}")
@@ -180,7 +186,20 @@ def _parse_ascii_vertices(path, data, vertex, dtype, trailing):
         table = np.array(rows, dtype=np.float64).reshape(vertex.count, columns)
     except ValueError as error:
         raise InputFileError(path, f"non-numeric vertex data ({error})") from None
-    return {name: table[:, i].astype(dtype[name]) for i, name in enumerate(dtype.names)}
+    columns_out = {}
+    for index, name in enumerate(dtype.names):
+        values, kind = table[:, index], dtype[name]
+        if kind.kind in "iu":
+            limits = np.iinfo(kind)
+            bad = ~np.isfinite(values) | (values < limits.min) | (values > limits.max)
+            if bad.any():
+                raise InputFileError(
+                    path,
+                    f"property '{name}' is {kind.name} but vertex {int(np.argmax(bad)) + 1} "
+                    f"holds {values[bad][0]!r}, which that type cannot hold",
+                )
+        columns_out[name] = values.astype(kind)
+    return columns_out
 
 
 def ply_bytes(properties: dict[str, np.ndarray], comments: tuple[str, ...] = ()) -> bytes:

@@ -218,7 +218,8 @@ def _polish(source, target, transform, max_distance, refit=True):
 def _kabsch(source, target) -> np.ndarray:
     """Least-squares rigid transform (no scaling) taking ``source`` onto ``target``."""
     source_mean, target_mean = source.mean(axis=0), target.mean(axis=0)
-    covariance = (source - source_mean).T @ (target - target_mean)
+    # einsum's own loops, not BLAS: a BLAS product over n points rounds with the thread count
+    covariance = np.einsum("ni,nj->ij", source - source_mean, target - target_mean)
     left, _, right = np.linalg.svd(covariance)
     sign = np.sign(np.linalg.det(right.T @ left.T)) or 1.0
     rotation = right.T @ np.diag([1.0, 1.0, sign]) @ left.T

@@ -265,7 +265,9 @@ def sparse_sinkhorn(
             warnings.warn(diagnostics["message"], SinkhornNotConvergedWarning, stacklevel=2)
     return SinkhornResult(
         plan,
-        float(np.dot(values, costs)),
+        # np.sum (pairwise, no BLAS): a BLAS dot splits over the job's threads and rounds
+        # with their number, and Snakemake sets OPENBLAS_NUM_THREADS to the rule's threads
+        float(np.sum(values * costs)),
         iterations,
         marginal_error,
         converged,

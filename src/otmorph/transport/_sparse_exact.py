@@ -111,7 +111,7 @@ def sparse_network_simplex(
     squared = support.costs  # look the true costs up by edge
     edge_keys = support.rows.astype(np.int64) * m + support.columns
     positions = np.searchsorted(edge_keys, rows.astype(np.int64) * m + columns)
-    value = float(np.dot(values, squared[positions]))
+    value = float(np.sum(values * squared[positions]))  # no BLAS: see _sinkhorn
     row_error = np.abs(np.bincount(rows, values, n) - a).sum()
     column_error = np.abs(np.bincount(columns, values, m) - b).sum()
     result = sparse.csr_matrix(

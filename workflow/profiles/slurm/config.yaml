@@ -8,6 +8,9 @@ jobs: 50
 default-resources:
   mem_mb: 2000
   runtime: 30
+  # your cluster's (or give them with --default-resources on the command line):
+  # slurm_partition: <partition>
+  # slurm_account: <account>
 # Without slurmdbd (no accounting) `sacct` answers nothing and Snakemake would wait
 # forever: ask squeue, and keep 3 × the first-check delay below slurm's MinJobAge (300 s).
 slurm-status-command: squeue
