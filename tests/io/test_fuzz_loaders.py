@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from otmorph.errors import InputFileError
@@ -25,6 +25,7 @@ FUZZ = settings(
     max_examples=150,
     deadline=None,
     derandomize=True,
+    database=None,
     suppress_health_check=[HealthCheck.too_slow],
 )
 SCAN_SUFFIXES = (".ply", ".xyz", ".txt", ".pcd", ".npy", ".npz", ".obj", ".stl")
@@ -55,6 +56,8 @@ def _load_or_documented_error(path: Path, labels: str = "none") -> None:
 
 @FUZZ
 @given(data=st.binary(max_size=2048), suffix=st.sampled_from(SCAN_SUFFIXES))
+@example(data=b"PK\x05\x06", suffix=".npy")  # found by this test: numpy opens it as a zip
+@example(data=b"PK\x05\x06", suffix=".npz")
 def test_random_bytes_as_a_scan(data, suffix):
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / f"scan{suffix}"

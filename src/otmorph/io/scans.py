@@ -22,6 +22,7 @@ a directory               one file per labelled part (``labels: parts``);
 
 from __future__ import annotations
 
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -219,8 +220,11 @@ def _load_text(path: Path, mesh_samples: int, seed: int) -> _Raw:
 def _load_npy(path: Path, mesh_samples: int, seed: int) -> _Raw:
     try:
         array = np.load(path, allow_pickle=False)
-    except (ValueError, OSError) as error:
+    except (ValueError, OSError, zipfile.BadZipFile) as error:
         raise InputFileError(path, f"not a readable .npy array ({error})") from None
+    if not isinstance(array, np.ndarray):  # numpy opens anything starting "PK" as an .npz
+        array.close()
+        raise InputFileError(path, "expected an .npy array, found a zip (.npz) archive")
     if array.ndim != 2 or array.shape[1] not in (3, 4):
         raise InputFileError(path, f"expected an (n, 3) or (n, 4) array, found shape {array.shape}")
     return _split_columns(path, array.astype(np.float64))
@@ -230,7 +234,7 @@ def _load_npz(path: Path, mesh_samples: int, seed: int) -> _Raw:
     try:
         with np.load(path, allow_pickle=False) as archive:
             members = {name: archive[name] for name in archive.files}
-    except (ValueError, OSError) as error:
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as error:
         raise InputFileError(path, f"not a readable .npz archive ({error})") from None
     if "points" not in members:
         raise InputFileError(path, f"no 'points' array; found {sorted(members)}")
