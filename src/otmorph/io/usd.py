@@ -139,29 +139,40 @@ def write_points_animation(
         opacity.Set(Vt.FloatArray.FromNumpy(np.asarray(sample.opacity, dtype=np.float32)), code)
     if layer_data:
         layer.customLayerData = layer_data
-    _export_atomically(layer, path, samples)
+    export_validated(layer, path, lambda written: _check_lengths(path, written, samples))
 
 
-def _export_atomically(layer, path: Path, samples: list[PointSample]) -> None:
-    """Export, then validate and read back the lengths before the file takes its name."""
+def export_validated(layer, path: str | Path, check=None) -> None:
+    """Export ``layer`` to ``path`` atomically once ``pxr.UsdValidation`` finds no error.
+
+    ``check``, if given, is called with the temporary file's path before it takes
+    its name (a read-back check that raises on failure).
+    """
+    path = Path(path)
     with atomic_path(path) as temporary:
         if not layer.Export(str(temporary)):
             raise OSError(f"{path}: USD could not write the layer")
         errors = validate_usd(temporary)
         if errors:
             raise ValueError(f"{path}: USD validation failed: {'; '.join(errors)}")
-        for sample, lengths in zip(samples, point_sample_lengths(temporary), strict=True):
-            expected = len(sample.positions)
-            wrong = {
-                name: value
-                for name, value in lengths.items()
-                if name not in ("time_code", "extent") and value != expected
-            }
-            if wrong or lengths["extent"] != 2:
-                raise ValueError(
-                    f"{path}: time code {sample.time_code}: expected {expected} per point and "
-                    f"an extent of 2, read back {lengths}"
-                )
+        if check is not None:
+            check(temporary)
+
+
+def _check_lengths(path: Path, written: Path, samples: list[PointSample]) -> None:
+    """Every per-point array of every sample read back at its sample's length."""
+    for sample, lengths in zip(samples, point_sample_lengths(written), strict=True):
+        expected = len(sample.positions)
+        wrong = {
+            name: value
+            for name, value in lengths.items()
+            if name not in ("time_code", "extent") and value != expected
+        }
+        if wrong or lengths["extent"] != 2:
+            raise ValueError(
+                f"{path}: time code {sample.time_code}: expected {expected} per point and "
+                f"an extent of 2, read back {lengths}"
+            )
 
 
 def check_sample(sample: PointSample) -> None:
@@ -238,6 +249,7 @@ __all__ = [
     "TIME_CODES_PER_SECOND",
     "PointSample",
     "check_sample",
+    "export_validated",
     "point_sample_lengths",
     "read_points",
     "validate_usd",

@@ -81,7 +81,7 @@ def write_car_paint_material(path: str | Path, material: CarPaintMaterial) -> No
     """
     from pxr import Sdf, Usd, UsdGeom, UsdShade, Vt
 
-    from otmorph.io.usd import validate_usd
+    from otmorph.io.usd import export_validated
 
     path = Path(path)
     if path.suffix != ".usda":
@@ -154,12 +154,7 @@ def write_car_paint_material(path: str | Path, material: CarPaintMaterial) -> No
         ).ConnectToSource(texture_output)
     shade.CreateSurfaceOutput(RENDER_CONTEXT).ConnectToSource(paint.ConnectableAPI(), "surface")
 
-    with atomic_path(path) as temporary:
-        if not layer.Export(str(temporary)):
-            raise OSError(f"{path}: USD could not write the layer")
-        errors = validate_usd(temporary)
-        if errors:
-            raise ValueError(f"{path}: USD validation failed: {'; '.join(errors)}")
+    export_validated(layer, path)
 
 
 _TYPE_NAMES = {"color3f": "Color3f", "float3": "Float3", "float": "Float"}

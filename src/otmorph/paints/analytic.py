@@ -62,6 +62,13 @@ class AnalyticParameters:
         }
 
 
+def lobes_from_dicts(lobes: list[dict]) -> np.ndarray:
+    """(K, 3) float64 from per-lobe ``{specular, spread, f0}`` dictionaries (``to_dict``'s form)."""
+    return np.array(
+        [[float(lobe[name]) for name in LOBE_FIELDS] for lobe in lobes], dtype=np.float64
+    ).reshape(-1, 3)
+
+
 def mix_analytic(
     paints: list[AnalyticParameters], weights, names: list[str] | None = None
 ) -> tuple[AnalyticParameters, list[str]]:
@@ -146,4 +153,10 @@ def _mix_color_tables(tables, weights, clamped) -> np.ndarray:
     return np.maximum(rgb, 0.0)
 
 
-__all__ = ["LOBE_FIELDS", "MINIMUM_SPREAD", "AnalyticParameters", "mix_analytic"]
+__all__ = [
+    "LOBE_FIELDS",
+    "MINIMUM_SPREAD",
+    "AnalyticParameters",
+    "lobes_from_dicts",
+    "mix_analytic",
+]

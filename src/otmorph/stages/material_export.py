@@ -11,7 +11,7 @@ import numpy as np
 from otmorph.io.artifacts import read_npz
 from otmorph.io.images import read_image, write_exr
 from otmorph.io.usd_material import CarPaintMaterial, write_car_paint_material, write_usdz
-from otmorph.paints.analytic import LOBE_FIELDS
+from otmorph.paints.analytic import lobes_from_dicts
 from otmorph.paints.color import lab_to_linear_rgb
 from otmorph.stages.logs import stage_logger
 
@@ -93,7 +93,7 @@ def _write_material(
     output_usda,
     output_usdz,
 ) -> None:
-    lobes = np.array([[lobe[name] for name in LOBE_FIELDS] for lobe in parameters["lobes"]])
+    lobes = lobes_from_dicts(parameters["lobes"])
     cdf = read_image(textures["cdf"])[:, :, 0]
     boxes = read_image(textures["box_corners"])
     slices = int(slice_grid["thetaFI_sliceLUT"][-1])

@@ -206,21 +206,13 @@ def realise_mix(
     arrays = read_npz(material)
     names = summary["paints"]
     weights = checked_weights(weights, len(names))
-    realiser = _realiser(arrays)
+    realiser = material_realiser(arrays)
     flakes = realiser.material
     started = time.perf_counter()
     textures = realiser.realise(weights, mode)
     seconds = time.perf_counter() - started
     _, parameter_weights = mode_weights(weights, mode)
-    paints = [
-        AnalyticParameters(
-            float(arrays["diffuse"][index]),
-            arrays["lobes"][index],
-            float(arrays["clearcoat_ior"][index]),
-            arrays["color_tables"][index].astype(np.float64),
-        )
-        for index in range(len(names))
-    ]
+    paints = material_paints(arrays)
     parameters, clamped = mix_analytic(paints, parameter_weights, names)
     attributes = {
         "otmorph:width": realiser.width,
@@ -269,7 +261,7 @@ def mix_ramp(material: str | Path, mode: str, output_picture: str | Path) -> Non
     weights (1 − t, t, 0, …) in ``mode``, exposed alike within a row (from
     t = 0, the first paint).
     """
-    realiser = _realiser(read_npz(material))
+    realiser = material_realiser(read_npz(material))
     write_png(output_picture, stack_rows(_ramp(realiser, realiser.material.num_paints, mode)))
     stage_logger().info(
         "ramp of %d slices at t = %s (%s)",
@@ -279,14 +271,27 @@ def mix_ramp(material: str | Path, mode: str, output_picture: str | Path) -> Non
     )
 
 
-def _realiser(arrays: dict) -> FlakeRealiser:
-    """The realiser of a ``material.npz``'s arrays."""
+def material_realiser(arrays: dict) -> FlakeRealiser:
+    """The realiser of a ``material.npz``'s arrays (what :func:`mix_paints` wrote)."""
     flakes = InterpolatableFlakes.from_arrays(
         {key[len("flakes_") :]: value for key, value in arrays.items() if key.startswith("flakes_")}
     )
     return FlakeRealiser(
         flakes, arrays["random"], arrays["offsets"], int(arrays["inverse_cdf_steps"])
     )
+
+
+def material_paints(arrays: dict) -> list[AnalyticParameters]:
+    """The analytic parameters of every paint of a ``material.npz``, in mix order."""
+    return [
+        AnalyticParameters(
+            float(arrays["diffuse"][index]),
+            arrays["lobes"][index],
+            float(arrays["clearcoat_ior"][index]),
+            arrays["color_tables"][index].astype(np.float64),
+        )
+        for index in range(len(arrays["diffuse"]))
+    ]
 
 
 def _analytic_parameters(summary: dict, arrays: dict) -> AnalyticParameters:

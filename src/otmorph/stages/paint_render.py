@@ -10,14 +10,14 @@ import numpy as np
 
 from otmorph.io.artifacts import read_npz, write_json
 from otmorph.io.images import read_image, write_png
-from otmorph.paints.analytic import AnalyticParameters, mix_analytic
-from otmorph.paints.mixing import FlakeRealiser, InterpolatableFlakes, mode_weights
+from otmorph.paints.analytic import lobes_from_dicts, mix_analytic
+from otmorph.paints.mixing import mode_weights
 from otmorph.paints.reconstruct import reconstruct_at_angles
 from otmorph.paints.slice_grid import SliceGrid
 from otmorph.paints.statistics import FlakeTextures
 from otmorph.render.car_paint_renderer import CarPaintRenderer, PaintForRendering, display
 from otmorph.stages.logs import stage_logger
-from otmorph.stages.mixes import RAMP
+from otmorph.stages.mixes import RAMP, material_paints, material_realiser
 
 SPHERE_SIZE = 256
 UV_SCALE = 2.0
@@ -54,9 +54,7 @@ def render_paint(
         read_image(textures["random"])[:, :, 0],
         np.asarray(statistics["offsets"], dtype=np.float64),
     )
-    lobes = np.array(
-        [[lobe[k] for k in ("specular", "spread", "f0")] for lobe in parameters["lobes"]]
-    )
+    lobes = lobes_from_dicts(parameters["lobes"])
     rendering = PaintForRendering(
         flake_textures,
         read_npz(ingest, ["color_table"])["color_table"],
@@ -117,21 +115,9 @@ def render_mix(
     """mix_render: spheres of the first two paints' mix at t = −0.25 … 1.25 (thesis Fig. 3.8)."""
     summary = json.loads(Path(mix_summary).read_text(encoding="utf-8"))
     arrays = read_npz(material)
-    flakes = InterpolatableFlakes.from_arrays(
-        {key[len("flakes_") :]: value for key, value in arrays.items() if key.startswith("flakes_")}
-    )
-    realiser = FlakeRealiser(
-        flakes, arrays["random"], arrays["offsets"], int(arrays["inverse_cdf_steps"])
-    )
-    paints = [
-        AnalyticParameters(
-            float(arrays["diffuse"][index]),
-            arrays["lobes"][index],
-            float(arrays["clearcoat_ior"][index]),
-            arrays["color_tables"][index].astype(np.float64),
-        )
-        for index in range(flakes.num_paints)
-    ]
+    realiser = material_realiser(arrays)
+    flakes = realiser.material
+    paints = material_paints(arrays)
     grid = SliceGrid.from_dict(summary["slice_grid"])
     renderer = CarPaintRenderer(SPHERE_SIZE, SPHERE_SIZE)
     tiles = []
