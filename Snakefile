@@ -2,6 +2,9 @@
 # This file only sets the workflow up; rules live in workflow/rules/.
 from snakemake.utils import min_version, validate
 
+import otmorph.config as otmorph_config
+from otmorph.errors import ConfigError
+
 min_version("9.0")
 
 
@@ -11,6 +14,12 @@ configfile: "config.yaml"
 report: "workflow/report/workflow.rst"
 
 
+# otmorph's validator first, for a message that names the key ('plants.x.segment.k: -3 is
+# less than the minimum of 1'); then Snakemake's, which fills in the defaults.
+try:
+    otmorph_config.validate_config(config)
+except ConfigError as error:
+    raise WorkflowError(f"invalid configuration: {error}") from None
 validate(config, "workflow/schemas/config.schema.yaml")
 
 

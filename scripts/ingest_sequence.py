@@ -11,5 +11,6 @@ run_logged(
     times=list(snakemake.params.times),
     up_axis=snakemake.params.up_axis,
     labels=snakemake.params.labels,
+    max_size_ratio=snakemake.params.max_size_ratio,
     output=snakemake.output[0],
 )

@@ -243,8 +243,8 @@ def test_paint_mix_chain_matches_the_workflow_bytes(tmp_path, capsys):
     arguments = ["paint-mix", str(brown), str(blue), "--output-directory", str(tmp_path / "bad")]
     assert main(arguments) == 2
     message = capsys.readouterr().err
-    assert "paints 'brown' and 'blue': expected the same slice grid" in message
-    assert "'num_thetaF': 4" in message and "'num_thetaF': 5" in message
+    assert "paints 'brown' (" in message and "and 'blue' (" in message
+    assert "expected the same slice grid to mix them, found num_thetaF 4 and 5" in message
     assert not (tmp_path / "bad").exists()
 
 

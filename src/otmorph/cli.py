@@ -73,6 +73,7 @@ def _ingest_sequence(arguments):
         "times": arguments.times,
         "up_axis": arguments.up_axis,
         "labels": arguments.labels,
+        "max_size_ratio": arguments.max_size_ratio,
         "output": arguments.output,
     }
 
@@ -401,6 +402,12 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--times", type=float, nargs="+", required=True)
     command.add_argument("--up-axis", choices=UP_AXES, default="z")
     command.add_argument("--labels", choices=LABEL_MODES, default="none")
+    command.add_argument(
+        "--max-size-ratio",
+        type=float,
+        default=10.0,
+        help="largest ratio of successive scans' bounding-box diagonals (units check)",
+    )
     command.add_argument("--output", required=True)
     command.set_defaults(stage=_ingest_sequence)
 

@@ -78,6 +78,18 @@ def test_divergent_result_is_rejected_with_figures(model):
     )
 
 
+def test_a_scan_in_other_units_is_rejected_not_crashed(model):
+    # 1000× larger: ICP's result matches fewer than 3 points, so no Kabsch refit runs and
+    # the transform open3d returned (read-only) is what gets its base shifted
+    target = synthetic_scan(model, 1).points
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = align_pair(target * 1000.0, target)
+    assert not result.accepted
+    assert any(issubclass(w.category, NumericalWarning) for w in caught)
+    assert np.isfinite(result.transform).all()
+
+
 def test_bad_input():
     with pytest.raises(ValueError, match=r"source: expected a non-empty \(n ≥ 3, 3\)"):
         align_pair(np.zeros((2, 3)), np.zeros((10, 3)))

@@ -1,8 +1,5 @@
 # Input functions and names shared by the rules. The checks below run when the
 # workflow is parsed, before any job starts.
-import otmorph.config as otmorph_config
-from otmorph.errors import ConfigError
-
 try:
     otmorph_config.check_config(config)
 except ConfigError as error:

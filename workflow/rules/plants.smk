@@ -40,6 +40,7 @@ rule ingest_sequence:
         times=scan_times,
         up_axis=sequence_setting("up_axis"),
         labels=sequence_setting("labels"),
+        max_size_ratio=sequence_setting("max_size_ratio"),
     script:
         "../../scripts/ingest_sequence.py"
 

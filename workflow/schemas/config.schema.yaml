@@ -85,6 +85,11 @@ properties:
           enum: [none, column, parts]
           default: none
         up_axis: {type: string, enum: [x, y, z], default: z}
+        max_size_ratio:
+          description: The largest ratio of bounding-box diagonals between successive scans; beyond it the run stops, suspecting scans in different units (plants grow, but seldom tenfold between two scans).
+          type: number
+          minimum: 1
+          default: 10
         mesh_samples:
           description: Points sampled on the surface of a mesh input.
           type: integer

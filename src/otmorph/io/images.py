@@ -15,13 +15,19 @@ from otmorph.io.artifacts import atomic_path
 _FIXED_DATETIME = "1980:01:01 00:00:00"
 
 
-def read_image(path: str | Path) -> np.ndarray:
+_FLOAT_TYPES = ("half", "float", "double")
+
+
+def read_image(path: str | Path, require_float: bool = False) -> np.ndarray:
     """Read an image as float32.
 
     Parameters
     ----------
     path : str or Path
         Any format OpenImageIO reads (EXR, PNG, TIFF, ...).
+    require_float : bool
+        Refuse images whose stored pixels are not floating point (measured
+        radiance: an 8-bit picture is display-referred and clipped at 1).
 
     Returns
     -------
@@ -37,6 +43,13 @@ def read_image(path: str | Path) -> np.ndarray:
         raise InputFileError(path, f"not a readable image ({oiio.geterror() or 'unknown format'})")
     try:
         spec = image_input.spec()
+        if require_float and str(spec.format) not in _FLOAT_TYPES:
+            raise InputFileError(
+                path,
+                f"expected floating-point pixels (OpenEXR half or float, linear RGB), found "
+                f"{image_input.format_name()} with {spec.format} pixels; 8-bit pictures are "
+                "display-referred and clipped at 1, so they cannot stand for measured radiance",
+            )
         pixels = image_input.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT)
         if pixels is None:
             raise InputFileError(path, f"image data is unreadable ({image_input.geterror()})")

@@ -39,6 +39,7 @@ from otmorph.paints.slice_grid import SliceGrid
 PAINT_FORMAT = "otmorph-paint/1"
 COLOR_SPACES = ("linear_rec709",)
 _SLICE_NAME = re.compile(r"^\d{4}\.exr$")
+_SLICE_STEM = re.compile(r"^\d{4}\.[A-Za-z]+$")
 _PAINT_KEYS = {"format", "color_space", "diffuse", "lobes", "clearcoat_ior", "slice_grid"}
 _LOBE_KEYS = ("specular", "spread", "f0")
 
@@ -114,7 +115,7 @@ def read_paint_directory(
         raise InputFileError(directory, "paint directory does not exist")
     parameters_path = directory / "paint.yaml"
     parameters = _read_parameters(parameters_path)
-    color_table = read_image(directory / "color_table.exr")
+    color_table = read_image(directory / "color_table.exr", require_float=True)
     _check_rgb(directory / "color_table.exr", color_table)
     color_table = color_table[:, :, :3]
     _check_values(directory / "color_table.exr", color_table)
@@ -195,6 +196,16 @@ def _read_slices(folder: Path, grid: SliceGrid, on_slice=None) -> np.ndarray:
     present = sorted(entry.name for entry in folder.iterdir() if not entry.name.startswith("."))
     missing = sorted(set(expected) - set(present))
     extra = sorted(set(present) - set(expected))
+    stand_ins = [
+        name for name in extra if Path(name).stem + ".exr" in missing and _SLICE_STEM.match(name)
+    ]
+    if stand_ins:
+        raise InputFileError(
+            folder / stand_ins[0],
+            f"flake slices must be float OpenEXR files named {Path(stand_ins[0]).stem}.exr; "
+            f"found {', '.join(stand_ins[:5])} instead (8-bit pictures are display-referred "
+            "and clipped at 1: convert the measurement to linear float EXR)",
+        )
     if missing:
         raise InputFileError(
             folder,
@@ -213,7 +224,7 @@ def _read_slices(folder: Path, grid: SliceGrid, on_slice=None) -> np.ndarray:
     slices = None
     for index, name in enumerate(expected):
         slice_path = folder / name
-        pixels = read_image(slice_path)
+        pixels = read_image(slice_path, require_float=True)
         _check_rgb(slice_path, pixels)
         pixels = pixels[:, :, :3]
         if first is None:
@@ -240,14 +251,20 @@ def _check_rgb(path: Path, pixels: np.ndarray) -> None:
 def _check_values(path: Path, pixels: np.ndarray) -> None:
     finite = np.isfinite(pixels)
     if not finite.all():
-        raise InputFileError(
-            path, f"{int((~finite).sum())} pixel values are NaN or infinite; expected finite"
-        )
-    if (pixels < 0).any():
+        row, column, _ = np.argwhere(~finite)[0]
         raise InputFileError(
             path,
-            f"{int((pixels < 0).sum())} pixel values are negative (minimum "
-            f"{float(pixels.min()):.4g}); expected ≥ 0 linear RGB",
+            f"{int((~finite).sum())} pixel values are NaN or infinite, the first at pixel "
+            f"(x {column}, y {row}); expected finite linear RGB",
+        )
+    negative = pixels < 0
+    if negative.any():
+        row, column, _ = np.argwhere(negative)[0]
+        raise InputFileError(
+            path,
+            f"{int(negative.sum())} pixel values are negative (minimum "
+            f"{float(pixels.min()):.4g}, the first at pixel (x {column}, y {row})); "
+            "expected ≥ 0 linear RGB",
         )
 
 

@@ -33,6 +33,8 @@ from otmorph.errors import InputFileError
 from otmorph.io.ply import read_ply_header, read_ply_vertices
 
 LABEL_MODES = ("none", "column", "parts")
+# The fewest points a rigid alignment, and a segment's orientation, are defined by.
+MIN_DISTINCT_POINTS = 3
 MESH_SUFFIXES = (".obj", ".stl", ".off", ".glb", ".gltf")
 POINT_SUFFIXES = (".ply", ".pcd", ".xyz", ".txt", ".npy", ".npz")
 _PLY_LABEL_NAMES = ("label", "labels", "scalar_label", "segment", "class")
@@ -45,7 +47,8 @@ class Scan:
     Attributes
     ----------
     points : (n, 3) float64
-        Coordinates in the file's units, all finite, n ≥ 1.
+        Coordinates in the file's units, all finite, at least
+        :data:`MIN_DISTINCT_POINTS` of them distinct.
     labels : (n,) int64 or None
         Part label per point, or None when the scan is unlabelled.
     colors : (n, 3) float32 or None
@@ -317,8 +320,31 @@ def _validate(path: Path, scan: Scan) -> None:
             f"{len(bad)} of {len(points)} points have non-finite coordinates "
             f"(NaN or infinity), first at point {bad[0]}",
         )
+    distinct = _distinct_points(points, MIN_DISTINCT_POINTS)
+    if distinct < MIN_DISTINCT_POINTS:
+        found = (
+            f"all {len(points)} points coincide at {points[0].tolist()}"
+            if distinct == 1 and len(points) > 1
+            else f"{len(points)} points, {distinct} of them distinct"
+        )
+        raise InputFileError(
+            path,
+            f"expected at least {MIN_DISTINCT_POINTS} distinct points (the fewest an alignment "
+            f"and a segment's shape are defined by), found {found}",
+        )
     if scan.colors is not None and not np.isfinite(scan.colors).all():
         raise InputFileError(path, "colour columns hold non-finite values")
+
+
+def _distinct_points(points: np.ndarray, enough: int) -> int:
+    """How many distinct rows ``points`` has, counting no further than ``enough`` (O(n))."""
+    different = np.ones(len(points), dtype=bool)
+    found = 0
+    while found < enough and different.any():
+        first = int(np.argmax(different))
+        different &= (points != points[first]).any(axis=1)
+        found += 1
+    return found
 
 
 _LOADERS: dict[str, Callable[[Path, int, int], _Raw]] = {

@@ -154,7 +154,7 @@ def align_pair(
         )
         key = (round(result.fitness, 6), -round(result.inlier_rmse / diagonal, 9))
         if best is None or key > best[0]:
-            best = (key, np.asarray(result.transformation), float(angle))
+            best = (key, np.array(result.transformation), float(angle))  # a writable copy
     _, icp_transform, angle = best
     transform, _, _ = _polish(source, target, icp_transform, max_distance)
     # Growth biases ICP's translation (a taller plant slides down into the shorter one); the

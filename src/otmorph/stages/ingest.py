@@ -66,6 +66,7 @@ def ingest_sequence(
     up_axis: str,
     labels: str,
     output: str | Path,
+    max_size_ratio: float = 10.0,
 ) -> None:
     """Combine the per-scan summaries of one sequence into ``sequence.json``.
 
@@ -77,7 +78,14 @@ def ingest_sequence(
         Acquisition times, strictly increasing, one per scan.
     up_axis : {"x", "y", "z"}
     labels : {"none", "column", "parts"}
+    max_size_ratio : float
+        Largest ratio (≥ 1) of the bounding-box diagonals of successive scans;
+        a larger one stops the run naming both files, as scans in different
+        units (millimetres and metres) would otherwise be transported into
+        each other.
     """
+    if not max_size_ratio >= 1:
+        raise ValueError(f"max_size_ratio: expected ≥ 1, received {max_size_ratio}")
     if len(scan_summaries) != len(times):
         raise ValueError(
             f"times: expected {len(scan_summaries)} times (one per scan), received {len(times)}"
@@ -85,12 +93,17 @@ def ingest_sequence(
     if up_axis not in UP_AXES:
         raise ValueError(f"up_axis: expected one of {UP_AXES}, received {up_axis!r}")
     scans = []
+    previous = None
     for index, (summary_path, time) in enumerate(zip(scan_summaries, times, strict=True)):
         summary = read_json(summary_path)
         if index and not time > times[index - 1]:
             raise InputFileError(
                 summary["source"], f"scan time {time} does not follow {times[index - 1]}"
             )
+        diagonal = float(np.linalg.norm(np.subtract(summary["bounds_max"], summary["bounds_min"])))
+        if previous is not None:
+            _check_size_ratio(summary["source"], diagonal, previous, max_size_ratio)
+        previous = (index, summary["source"], diagonal)
         scans.append(
             {
                 "index": index,
@@ -102,6 +115,20 @@ def ingest_sequence(
         )
     write_json(output, {"up_axis": up_axis, "labels": labels, "scans": scans})
     stage_logger().info("sequence of %d scans, %s to %s", len(scans), times[0], times[-1])
+
+
+def _check_size_ratio(source, diagonal, previous, max_size_ratio) -> None:
+    previous_index, previous_source, previous_diagonal = previous
+    smaller, larger = sorted((diagonal, previous_diagonal))
+    if larger > max_size_ratio * smaller:
+        ratio = larger / smaller if smaller > 0 else float("inf")
+        raise InputFileError(
+            source,
+            f"a size ratio of {ratio:.3g} to scan {previous_index} ({previous_source}), "
+            f"bounding-box diagonals {diagonal:.4g} and {previous_diagonal:.4g}; expected at "
+            f"most max_size_ratio = {max_size_ratio:g}. Are both scans in the same units? "
+            "(raise plants.<sequence>.max_size_ratio if the plant really grew this much)",
+        )
 
 
 def ingest_paint(path: str | Path, output_arrays: str | Path, output_summary: str | Path) -> None:

@@ -81,11 +81,14 @@ def mix_paints(
         json.loads(Path(path).read_text(encoding="utf-8")) for path in statistics_summaries
     ]
     grids = [summary["parameters"]["slice_grid"] for summary in paint_json]
-    for name, grid in zip(names[1:], grids[1:], strict=True):
-        if grid != grids[0]:
+    for name, summary, grid in zip(names[1:], paint_json[1:], grids[1:], strict=True):
+        differing = sorted(key for key in grids[0] if grids[0][key] != grid.get(key))
+        if differing:
             raise ValueError(
-                f"paints {names[0]!r} and {name!r}: expected the same slice grid to mix them, "
-                f"found {grids[0]} and {grid}"
+                f"paints {names[0]!r} ({paint_json[0]['source']}/paint.yaml) and {name!r} "
+                f"({summary['source']}/paint.yaml): expected the same slice grid to mix them, "
+                "found "
+                + ", ".join(f"{key} {grids[0][key]} and {grid.get(key)}" for key in differing)
             )
     tables = []
     for name, path in zip(names, clusters, strict=True):
