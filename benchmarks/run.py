@@ -118,6 +118,9 @@ CASES["paint_mix full: 2 paints (brown, blue), 68 slices × 9 levels, file I/O i
 CASES["paint_mix full: 3 paints (brown, blue, flipflop), file I/O included"] = (
     "PAINTS = ['brown', 'blue', 'flipflop']\n" + _MIX
 )
+CASES["paint_mix full: 5 paints (+ brown_2, blue_2, other seeds), file I/O included"] = (
+    "PAINTS = ['brown', 'blue', 'flipflop', 'brown_2', 'blue_2']\n" + _MIX
+)
 CASES[
     "realise a 2-paint full mix: the box-corner texture, median of 500 realisations (one core)"
 ] = _REALISE
@@ -323,9 +326,11 @@ FIGURES["cost / exact dense"] = f"{result.cost / exact:.4f}"
 """
 )
 
-# A whole pair of the synthetic "large" preset: about 77k → 326k points, segmentation of
-# both scans (no labels), matching, and transport within the matched segments (2 threads).
-CASES["large pair 77k → 326k: segment + match + ot (network simplex, 2 threads)"] = """
+# A whole pair of synthetic scans: segmentation of both scans (no labels), matching, and
+# transport within the matched segments (2 threads). PRESET "large" is the thesis' synthetic
+# tree 2 (about 77k → 326k points); "million" the scale case, 1,000,000 points each, which
+# takes minutes and so runs once.
+_PAIR = """
 import numpy as np
 from otmorph.plants.match import match_segments
 from otmorph.plants.segment import segment_thin_structures
@@ -333,14 +338,15 @@ from otmorph.plants.segment_transport import MatchProblem, TransportSettings, tr
 from otmorph.plants.virtual import growth_source
 from otmorph.synthetic.plants import PlantModel, synthetic_scan
 import time
-model = PlantModel([0.0, 1.0], preset="large", seed=1)
+model = PlantModel([0.0, 1.0], preset=PRESET, seed=1)
 clouds = [synthetic_scan(model, index, labels="none").points for index in (0, 1)]
 # timed
 segmentations = [segment_thin_structures(c, voxel_fraction=0.02, min_segment_fraction=0.01)
                  for c in clouds]
+segment_s = SECONDS_SO_FAR()
 matches = match_segments(clouds[0], segmentations[0], clouds[1], segmentations[1], merge=True,
                          rescue_factor=2.0)
-ot_started = time.perf_counter()
+match_s = SECONDS_SO_FAR()
 problems = []
 for match in matches:
     if match.kind == "matched":
@@ -353,9 +359,17 @@ for match in matches:
                                      target))
 pairs, records = transport_matches(clouds[0], clouds[1], problems, TransportSettings(), 2)
 FIGURES = {"points": [len(c) for c in clouds], "problems": len(problems), "pairs": len(pairs),
-           "ot s": f"{time.perf_counter() - ot_started:.1f}",
-           "largest problem": max(max(r["sizes"]) for r in records)}
+           "segment s": f"{segment_s:.1f}", "match s": f"{match_s - segment_s:.1f}",
+           "ot s": f"{SECONDS_SO_FAR() - match_s:.1f}",
+           "largest problem": max(max(r["sizes"]) for r in records),
+           "slowest problem s": f"{max(r['seconds'] for r in records):.1f}"}
 """
+CASES["large pair 77k → 326k: segment + match + ot (network simplex, 2 threads)"] = (
+    "PRESET = 'large'\n" + _PAIR
+)
+_MILLION = "million-point pair 1M → 1M: segment + match + ot (network simplex, 2 threads; 1 run)"
+CASES[_MILLION] = "PRESET = 'million'\n" + _PAIR
+SINGLE_RUN_CASES = {_MILLION}
 
 TOMATO_CASES: dict[str, str] = {
     "ingest_scan tomato 03-10.ply (261k points), otmorph PLY reader": """
@@ -405,15 +419,17 @@ def run_case(code: str, paint_full: str, paints_full: str) -> dict[str, float]:
 
 
 def _prepare_paints(folder: str) -> None:
-    """Three full synthetic paints, ingested and with statistics, as results/paints/<paint>."""
-    for name, model in (
-        ("brown", "sparkling_brown"),
-        ("blue", "weak_blue"),
-        ("flipflop", "flip_flop"),
+    """Five full synthetic paints, ingested and with statistics, as results/paints/<paint>."""
+    for name, model, seed in (
+        ("brown", "sparkling_brown", 1),
+        ("blue", "weak_blue", 1),
+        ("flipflop", "flip_flop", 1),
+        ("brown_2", "sparkling_brown", 2),
+        ("blue_2", "weak_blue", 2),
     ):
         paint = f"{folder}/{name}"
         steps = [
-            ["synthetic-paint", "--model", model, "--preset", "full", "--seed", "1",
+            ["synthetic-paint", "--model", model, "--preset", "full", "--seed", str(seed),
              "--output", f"{folder}/source/{name}"],
             ["paint-ingest", f"{folder}/source/{name}", "--output-arrays",
              f"{paint}/ingest/flakes.npz", "--output-summary", f"{paint}/ingest/paint.json"],
@@ -464,7 +480,8 @@ def main() -> None:
             _prepare_paints(paints_full)
         rows = []
         for name, code in cases.items():
-            runs = [run_case(code, paint_full, paints_full) for _ in range(arguments.repeats)]
+            repeats = 1 if name in SINGLE_RUN_CASES else arguments.repeats
+            runs = [run_case(code, paint_full, paints_full) for _ in range(repeats)]
             seconds = statistics.median(run["seconds"] for run in runs)
             peak = statistics.median(run["peak_mib"] for run in runs)
             figures = "; ".join(f"{k} {v}" for k, v in runs[0].get("figures", {}).items())

@@ -47,6 +47,20 @@ def three(tables):
     return interpolatable_flakes(tables)
 
 
+@pytest.fixture(scope="module")
+def five_tables(tables):
+    others = [
+        paint_statistics(synthetic_paint(name, preset="ci", seed=2).flakes, levels=3).table()
+        for name in PAINTS[:2]
+    ]
+    return tables + others
+
+
+@pytest.fixture(scope="module")
+def five(five_tables):
+    return interpolatable_flakes(five_tables)
+
+
 def _grouped(material, low, high, paint_sources, row):
     """{(box of the paint's cluster): probability} of one realised row, boxes merged."""
     rows = slice(int(material.row_offsets[row]), int(material.row_offsets[row + 1]))
@@ -172,11 +186,13 @@ def test_modes_move_only_their_channels(two):
         assert np.all(no_hue[corner][:, 1:] == 0)
 
 
-def test_three_paints_hold_every_marginal_and_unit_weights_reproduce_each(tables, three):
-    material, steps = three
-    assert material.num_paints == 3 and len(steps) == 2
-    for paint in range(3):
-        weights = np.eye(3)[paint]
+@pytest.mark.parametrize("count", [3, 5])
+def test_more_paints_hold_every_marginal_and_unit_weights_reproduce_each(request, count):
+    tables = request.getfixturevalue("tables" if count == 3 else "five_tables")
+    material, steps = request.getfixturevalue("three" if count == 3 else "five")
+    assert material.num_paints == count and len(steps) == count - 1
+    for paint in range(count):
+        weights = np.eye(count)[paint]
         low, high = realise_corners(material, weights)
         for row in range(0, material.num_rows, 5):
             merged, boxes = _grouped(material, low, high, material.sources[:, paint], row)
@@ -189,8 +205,9 @@ def test_three_paints_hold_every_marginal_and_unit_weights_reproduce_each(tables
             for cluster, (lo, hi, _) in boxes.items():
                 np.testing.assert_array_equal(lo, tables[paint].low[own][cluster])
                 np.testing.assert_array_equal(hi, tables[paint].high[own][cluster])
-    for entry in steps[1]:
-        assert entry["interpolatable_clusters"] <= entry["vertex_bound"]
+    for step in steps[1:]:
+        for entry in step:
+            assert entry["interpolatable_clusters"] <= entry["vertex_bound"]
 
 
 def test_second_step_matches_the_halfway_realisation(tables, two, three):

@@ -34,7 +34,7 @@ properties:
           type: object
           additionalProperties: false
           properties:
-            preset: {type: string, enum: [ci, large], default: ci}
+            preset: {type: string, enum: [ci, large, million], default: ci}
             seed: {type: integer, minimum: 0, default: 0}
             labels:
               description: Labels written into the scans.

@@ -129,8 +129,13 @@ def transport_matches(
             on_done(number, record)
         return pairs, record
 
+    # Largest first (the longest job would otherwise start last and run alone); the
+    # results are put back in match order.
+    sizes = [len(problem.source_points) + len(problem.target_points) for problem in problems]
+    order = sorted(range(len(problems)), key=lambda number: (-sizes[number], number))
     with ThreadPoolExecutor(max_workers=threads) as pool:
-        results = list(pool.map(solve, range(len(problems))))
+        futures = {number: pool.submit(solve, number) for number in order}
+        results = [futures[number].result() for number in range(len(problems))]
     return PointPairs.concatenate([pairs for pairs, _ in results]), [r for _, r in results]
 
 

@@ -62,6 +62,8 @@ PLANT_PRESETS: dict[str, PlantPreset] = {
     "ci": PlantPreset(2, 3, 1800, 4500, 5000, 0.3),
     # The thesis' "synthetic tree 2": 77,448 → 326,032 points, many new branches.
     "large": PlantPreset(6, 18, 77448, 326032, 400000, 0.3),
+    # The scale benchmark: every scan 1,000,000 points.
+    "million": PlantPreset(6, 18, 1_000_000, 1_000_000, 1_000_000, 0.3),
 }
 
 
