@@ -330,23 +330,25 @@ FIGURES["cost / exact dense"] = f"{result.cost / exact:.4f}"
 # transport within the matched segments (2 threads). PRESET "large" is the thesis' synthetic
 # tree 2 (about 77k → 326k points); "million" the scale case, 1,000,000 points each, which
 # takes minutes and so runs once.
-_PAIR = """
+_PAIR_SCANS = """
+import time
 import numpy as np
 from otmorph.plants.match import match_segments
 from otmorph.plants.segment import segment_thin_structures
 from otmorph.plants.segment_transport import MatchProblem, TransportSettings, transport_matches
 from otmorph.plants.virtual import growth_source
 from otmorph.synthetic.plants import PlantModel, synthetic_scan
-import time
 model = PlantModel([0.0, 1.0], preset=PRESET, seed=1)
 clouds = [synthetic_scan(model, index, labels="none").points for index in (0, 1)]
-# timed
+"""
+_PAIR_PROBLEMS = """
+problems_started = time.perf_counter()
 segmentations = [segment_thin_structures(c, voxel_fraction=0.02, min_segment_fraction=0.01)
                  for c in clouds]
-segment_s = SECONDS_SO_FAR()
+segment_s = time.perf_counter() - problems_started
 matches = match_segments(clouds[0], segmentations[0], clouds[1], segmentations[1], merge=True,
                          rescue_factor=2.0)
-match_s = SECONDS_SO_FAR()
+match_s = time.perf_counter() - problems_started
 problems = []
 for match in matches:
     if match.kind == "matched":
@@ -357,19 +359,53 @@ for match in matches:
         anchor = segmentations[0].group_members(match.anchor)
         problems.append(MatchProblem(growth_source(clouds[0], anchor, clouds[1][target], 30),
                                      target))
+"""
+_PAIR_TRANSPORT = """
 pairs, records = transport_matches(clouds[0], clouds[1], problems, TransportSettings(), 2)
 FIGURES = {"points": [len(c) for c in clouds], "problems": len(problems), "pairs": len(pairs),
            "segment s": f"{segment_s:.1f}", "match s": f"{match_s - segment_s:.1f}",
-           "ot s": f"{SECONDS_SO_FAR() - match_s:.1f}",
+           "ot s": f"{time.perf_counter() - problems_started - match_s:.1f}",
            "largest problem": max(max(r["sizes"]) for r in records),
            "slowest problem s": f"{max(r['seconds'] for r in records):.1f}"}
 """
+# The pool's schedule on the large pair's problems: largest first (what transport_matches
+# does) against plain match order, alternating, medians of 3 in one process.
+_SCHEDULES = """
+from concurrent.futures import ThreadPoolExecutor
+import statistics
+from otmorph.plants.segment_transport import _solve_one
+settings = TransportSettings()
+def match_order():
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        list(pool.map(lambda n: _solve_one(clouds[0], clouds[1], problems[n], settings, n, 1),
+                      range(len(problems))))
+def largest_first():
+    transport_matches(clouds[0], clouds[1], problems, settings, 2)
+# timed
+times = {"largest first": [], "match order": []}
+for _ in range(3):
+    for name, schedule in (("largest first", largest_first), ("match order", match_order)):
+        started = time.perf_counter()
+        schedule()
+        times[name].append(time.perf_counter() - started)
+medians = {name: statistics.median(values) for name, values in times.items()}
+FIGURES = {f"{name} s": f"{value:.2f}" for name, value in medians.items()}
+FIGURES["ratio"] = f"{medians['largest first'] / medians['match order']:.3f}"
+"""
 CASES["large pair 77k → 326k: segment + match + ot (network simplex, 2 threads)"] = (
-    "PRESET = 'large'\n" + _PAIR
+    "PRESET = 'large'\n" + _PAIR_SCANS + "# timed\n" + _PAIR_PROBLEMS + _PAIR_TRANSPORT
+)
+CASES["  its transport only, largest problems first vs match order (medians of 3 inside)"] = (
+    "PRESET = 'large'\n" + _PAIR_SCANS + _PAIR_PROBLEMS + _SCHEDULES
 )
 _MILLION = "million-point pair 1M → 1M: segment + match + ot (network simplex, 2 threads; 1 run)"
-CASES[_MILLION] = "PRESET = 'million'\n" + _PAIR
-SINGLE_RUN_CASES = {_MILLION}
+CASES[_MILLION] = (
+    "PRESET = 'million'\n" + _PAIR_SCANS + "# timed\n" + _PAIR_PROBLEMS + _PAIR_TRANSPORT
+)
+SINGLE_RUN_CASES = {
+    _MILLION,
+    "  its transport only, largest problems first vs match order (medians of 3 inside)",
+}
 
 TOMATO_CASES: dict[str, str] = {
     "ingest_scan tomato 03-10.ply (261k points), otmorph PLY reader": """

@@ -47,7 +47,9 @@ def test_extra_slice(paint_directory):
 def test_png_slice_where_float_exr_expected(paint_directory):
     (paint_directory / "flakes" / "0002.exr").unlink()
     (paint_directory / "flakes" / "0002.png").write_bytes(b"")
-    with pytest.raises(InputFileError, match=r"missing 0002\.exr"):
+    with pytest.raises(
+        InputFileError, match=r"0002\.png: flake slices must be float OpenEXR files named 0002\.exr"
+    ):
         read_paint_directory(paint_directory)
 
 
