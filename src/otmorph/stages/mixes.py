@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from otmorph.io.artifacts import read_npz, write_json, write_npz
+from otmorph.io.flake_textures import write_flake_textures
 from otmorph.io.images import read_image, write_exr, write_png
 from otmorph.paints.analytic import AnalyticParameters, mix_analytic
 from otmorph.paints.color import linear_rgb_to_lab
@@ -223,10 +224,9 @@ def realise_mix(
         "otmorph:slices": flakes.num_slices,
         "otmorph:color_space": "CIELAB D65",
     }
-    write_exr(output_cdf, textures.cdf[:, :, None], attributes)
-    write_exr(output_inverse_cdf, textures.inverse_cdf[:, :, None].astype(np.float32), attributes)
-    write_exr(output_box_corners, textures.box_corners, attributes)
-    write_exr(output_random, textures.random[:, :, None])
+    write_flake_textures(
+        textures, attributes, output_cdf, output_inverse_cdf, output_box_corners, output_random
+    )
     write_exr(output_color_table, parameters.color_table)
     write_json(
         output_summary,

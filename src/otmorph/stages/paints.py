@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from otmorph.io.artifacts import read_npz, write_json, write_npz
-from otmorph.io.images import write_exr, write_png
+from otmorph.io.flake_textures import write_flake_textures
+from otmorph.io.images import write_png
 from otmorph.paints.fidelity import slice_fidelity
 from otmorph.paints.reconstruct import reconstruct_slice
 from otmorph.paints.statistics import paint_statistics
@@ -68,10 +69,9 @@ def compute_paint_statistics(
         "otmorph:slices": slices,
         "otmorph:color_space": "CIELAB D65",
     }
-    write_exr(output_cdf, statistics.cdf[:, :, None], attributes)
-    write_exr(output_inverse_cdf, statistics.inverse_cdf[:, :, None].astype(np.float32), attributes)
-    write_exr(output_box_corners, statistics.box_corners, attributes)
-    write_exr(output_random, statistics.random[:, :, None])
+    write_flake_textures(
+        statistics, attributes, output_cdf, output_inverse_cdf, output_box_corners, output_random
+    )
     write_npz(output_clusters, statistics.table().to_arrays())
     fidelity, picture_rows = [], []
     shown = set(np.linspace(0, slices - 1, min(PICTURE_SLICES, slices)).round().astype(int))
