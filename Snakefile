@@ -14,10 +14,11 @@ configfile: "config.yaml"
 report: "workflow/report/workflow.rst"
 
 
-# otmorph's validator first, for a message that names the key ('plants.x.segment.k: -3 is
-# less than the minimum of 1'); then Snakemake's, which fills in the defaults.
+# otmorph's schema validation and the checks beyond the schema first, on a copy with the
+# defaults filled in, for messages that name the key ('plants.x.segment.k: -3 is less than
+# the minimum of 1'); then Snakemake's, which fills the defaults into config itself.
 try:
-    otmorph_config.validate_config(config)
+    otmorph_config.check_config(otmorph_config.validate_config(config))
 except ConfigError as error:
     raise WorkflowError(f"invalid configuration: {error}") from None
 validate(config, "workflow/schemas/config.schema.yaml")

@@ -1,10 +1,5 @@
-# Input functions and names shared by the rules. The checks below run when the
-# workflow is parsed, before any job starts.
-try:
-    otmorph_config.check_config(config)
-except ConfigError as error:
-    raise WorkflowError(f"invalid configuration: {error}") from None
-
+# Input functions and names shared by the rules. The check below runs when the
+# workflow is parsed, before any job starts (the config itself is checked in the Snakefile).
 MISSING_INPUTS = otmorph_config.missing_inputs(config)
 if MISSING_INPUTS:
     raise WorkflowError(
