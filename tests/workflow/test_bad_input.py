@@ -427,6 +427,14 @@ def test_valid_inputs_are_complete_and_byte_identical_to_a_run_without_the_bad_o
     assert beside_bad_ones == reference
 
 
+def _assert_refused(output: str, message: str, log: Path, outputs: list[Path]) -> None:
+    """``message`` in Snakemake's output and in the rule's log; none of ``outputs`` exists."""
+    assert message in output, output[-3000:]
+    assert message in log.read_text()
+    left = [path for path in outputs if path.exists()]
+    assert not left
+
+
 def _scan_outputs(stage: str) -> list[str]:
     outputs = ["ingest/sequence.json", "align/aligned.npz", "align/align.json"]
     if stage == "ingest_scan":
@@ -442,12 +450,13 @@ def test_scan_case(catalogue, case):
     if scan_case.message is None:
         scan_case.check(sequence)
         return
-    message = f"{files[case]}: {scan_case.message}"
-    assert message in output, output[-3000:]
     log = "ingest/scan_001.log" if scan_case.stage == "ingest_scan" else "ingest/sequence.log"
-    assert message in (folder / "results/logs/plants" / case / log).read_text()
-    left = [name for name in _scan_outputs(scan_case.stage) if (sequence / name).exists()]
-    assert not left
+    _assert_refused(
+        output,
+        f"{files[case]}: {scan_case.message}",
+        folder / "results/logs/plants" / case / log,
+        [sequence / name for name in _scan_outputs(scan_case.stage)],
+    )
 
 
 @pytest.mark.parametrize("case", sorted(PAINT_CASES))
@@ -458,12 +467,12 @@ def test_paint_case(catalogue, case):
     if paint_case.message is None:
         paint_case.check(results)
         return
-    message = f"{files[case]}: {paint_case.message}"
-    assert message in output, output[-3000:]
-    assert message in (folder / "results/logs/paints" / case / "ingest.log").read_text()
-    assert not (results / "ingest/flakes.npz").exists()
-    assert not (results / "ingest/paint.json").exists()
-    assert not (results / "stats").exists()
+    _assert_refused(
+        output,
+        f"{files[case]}: {paint_case.message}",
+        folder / "results/logs/paints" / case / "ingest.log",
+        [results / "ingest/flakes.npz", results / "ingest/paint.json", results / "stats"],
+    )
 
 
 @pytest.mark.parametrize("case", sorted(MIX_CASES))
@@ -476,10 +485,12 @@ def test_mix_case(catalogue, case):
         assert all(np.isfinite(array).all() for array in material.values())
         assert (results / "realised/0/material.json").is_file()
         return
-    assert message in output, output[-3000:]
-    assert message in (folder / "results/logs/mixes" / case / "mix.log").read_text()
-    assert not (results / "material.npz").exists()
-    assert not (results / "material.json").exists()
+    _assert_refused(
+        output,
+        message,
+        folder / "results/logs/mixes" / case / "mix.log",
+        [results / "material.npz", results / "material.json"],
+    )
     assert (folder / f"results/paints/{OTHER_GRID_PAINT}/stats/clusters.npz").is_file()
 
 
