@@ -17,6 +17,7 @@ from otmorph.errors import OtmorphError
 from otmorph.io.scans import LABEL_MODES
 from otmorph.paints.mixing import MIX_MODES
 from otmorph.plants.axes import UP_AXES
+from otmorph.plants.segment import SKELETONS
 from otmorph.plants.segment_transport import PREALIGNMENTS, SOLVERS
 from otmorph.stages.logs import run_logged
 from otmorph.synthetic.paints import PAINT_MODELS, PAINT_PRESETS
@@ -275,6 +276,8 @@ def _segment(arguments):
             "bifurcation_unit": arguments.bifurcation_unit,
             "voxel_fraction": arguments.voxel_fraction,
             "min_segment_fraction": arguments.min_segment_fraction,
+            "skeleton": arguments.skeleton,
+            "level_width": arguments.level_width,
             "contact_distance": arguments.contact_distance,
             "root": root,
         },
@@ -491,6 +494,8 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--bifurcation-unit", choices=("height", "units"), default="height")
     command.add_argument("--voxel-fraction", type=float, default=0.02)
     command.add_argument("--min-segment-fraction", type=float, default=0.01)
+    command.add_argument("--skeleton", choices=SKELETONS, default="spanning_tree")
+    command.add_argument("--level-width", type=float, default=0.04)
     command.add_argument("--contact-distance", type=float, default=None)
     command.add_argument("--root", default="lowest", help="lowest, virtual or a label")
     command.add_argument("--output-arrays", required=True)

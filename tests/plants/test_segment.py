@@ -6,6 +6,7 @@ import pytest
 from otmorph.plants.evaluate import adjusted_rand_index
 from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
 from otmorph.synthetic.plants import PlantModel, branch_cut_labels, synthetic_scan
+from tests.plants.wide_leaves import wide_leaved_seedling
 
 TIMES = [0.0, 1.5, 3.0, 4.5]
 
@@ -125,3 +126,51 @@ def test_voxel_graph_and_small_segment_merging(sequence):
         assert adjusted_rand_index(scan.true_labels, segmentation.point_segments) > 0.28
         root_part = np.bincount(scan.true_labels[segmentation.members(segmentation.root)]).argmax()
         assert root_part == 0
+
+
+def _majority_labels(segmentation, labels):
+    return [
+        int(np.bincount(labels[segmentation.members(s)]).argmax())
+        for s in range(segmentation.count)
+    ]
+
+
+def test_level_sets_keep_wide_leaves_whole():
+    """The MST fans out across a wide blade and cuts it into strips; geodesic level sets do not."""
+    points, labels = wide_leaved_seedling(seed=7)
+    settings = {"voxel_fraction": 0.02, "min_segment_fraction": 0.01}
+    strips = segment_thin_structures(points, **settings)
+    whole = segment_thin_structures(points, skeleton="level_sets", **settings)
+    assert strips.count > 10  # measured 27
+    assert whole.count == 3 and _is_tree(whole)
+    assert sorted(_majority_labels(whole, labels)) == [0, 1, 2]
+    assert whole.parents[whole.root] == -1 and _majority_labels(whole, labels)[whole.root] == 0
+    # The stem keeps the blades' first bands, where they still touch at the top (measured 0.81).
+    assert adjusted_rand_index(labels, whole.point_segments) > 0.75
+    assert adjusted_rand_index(labels, strips.point_segments) < 0.4  # measured 0.25
+    for segment in range(whole.count):
+        if segment != whole.root:
+            members = labels[whole.members(segment)]
+            assert np.mean(members == np.bincount(members).argmax()) > 0.99
+    assert whole.details["skeleton"] == "level_sets" and whole.details["tree_nodes"] > 3
+
+
+def test_level_sets_single_out_a_new_leaf():
+    points, labels = wide_leaved_seedling(seed=8, turn=0.6, new_leaf=True)
+    segmentation = segment_thin_structures(
+        points, voxel_fraction=0.02, min_segment_fraction=0.01, skeleton="level_sets"
+    )
+    assert _is_tree(segmentation)
+    majority = _majority_labels(segmentation, labels)
+    assert sorted(set(majority)) == [0, 1, 2, 3]
+    new = majority.index(3)
+    assert np.mean(labels[segmentation.members(new)] == 3) > 0.95
+    assert np.mean(segmentation.point_segments[labels == 3] == new) > 0.8
+
+
+def test_level_set_parameters_are_checked(rng):
+    points = rng.normal(size=(50, 3))
+    with pytest.raises(ValueError, match="skeleton"):
+        segment_thin_structures(points, skeleton="reeb")
+    with pytest.raises(ValueError, match="level_width"):
+        segment_thin_structures(points, skeleton="level_sets", level_width=0)

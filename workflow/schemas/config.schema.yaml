@@ -132,6 +132,16 @@ properties:
               minimum: 0
               exclusiveMaximum: 1
               default: 0.01
+            skeleton:
+              description: Unlabelled scans; the tree the bifurcation rule runs on — spanning_tree (the thesis' MST of the kNN graph) or level_sets (connected pieces of bands of geodesic distance from the lowest point; wide leaves stay whole).
+              type: string
+              enum: [spanning_tree, level_sets]
+              default: spanning_tree
+            level_width:
+              description: Unlabelled scans with skeleton level_sets; width of a geodesic band as a fraction of the plant's height.
+              type: number
+              exclusiveMinimum: 0
+              default: 0.04
             contact_distance:
               description: Labelled scans; segments closer than this are parent and child (scan units; null = 3 × median point spacing).
               type: [number, "null"]

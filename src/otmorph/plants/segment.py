@@ -26,7 +26,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
-from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
+from scipy.sparse.csgraph import (
+    breadth_first_order,
+    connected_components,
+    dijkstra,
+    minimum_spanning_tree,
+)
 from scipy.spatial import cKDTree
 
 from otmorph.arrays import checked_points
@@ -34,6 +39,7 @@ from otmorph.plants.axes import up_index
 from otmorph.plants.voxels import voxel_centroids
 
 VIRTUAL = -1
+SKELETONS = ("spanning_tree", "level_sets")
 
 
 @dataclass(frozen=True)
@@ -190,8 +196,10 @@ def segment_thin_structures(
     bifurcation_unit: str = "height",
     voxel_fraction: float = 0.0,
     min_segment_fraction: float = 0.0,
+    skeleton: str = "spanning_tree",
+    level_width: float = 0.04,
 ) -> Segmentation:
-    """Segment an unlabelled scan of a thin-structured plant (kNN → MST → bifurcations).
+    """Segment an unlabelled scan of a thin-structured plant (kNN → skeleton → bifurcations).
 
     Parameters
     ----------
@@ -212,6 +220,19 @@ def segment_thin_structures(
     min_segment_fraction : float
         Segments holding fewer than this share of the points are merged into
         their parent (smallest first); 0 keeps every segment.
+    skeleton : {"spanning_tree", "level_sets"}
+        The tree the bifurcation rule runs on. ``"spanning_tree"`` is the
+        thesis': the minimum spanning tree of the kNN graph, one node per
+        point (or voxel). ``"level_sets"``: the kNN graph's points are cut
+        into bands of geodesic distance from the lowest point, ``level_width``
+        wide; every connected piece of a band is one node, hung below the
+        piece through which the shortest path from the root reaches it (a
+        Reeb graph). A wide leaf is one piece per band, so its tree does not
+        fan out into the long parallel paths a spanning tree takes across
+        the blade; two organs leaving one junction are two pieces.
+    level_width : float
+        Width of a geodesic band for ``skeleton="level_sets"``, as a fraction
+        of the plant's height.
     """
     points = checked_points(points, "points", minimum=2)
     if k < 1:
@@ -220,8 +241,12 @@ def segment_thin_structures(
         raise ValueError(
             f"bifurcation_unit: expected 'height' or 'units', received {bifurcation_unit!r}"
         )
+    if skeleton not in SKELETONS:
+        raise ValueError(f"skeleton: expected one of {SKELETONS}, received {skeleton!r}")
     if not bifurcation_length > 0:
         raise ValueError(f"bifurcation_length: expected > 0, received {bifurcation_length}")
+    if not level_width > 0:
+        raise ValueError(f"level_width: expected > 0, received {level_width}")
     if voxel_fraction < 0 or not 0 <= min_segment_fraction < 1:
         raise ValueError(
             f"voxel_fraction, min_segment_fraction: expected ≥ 0 and in [0, 1), received "
@@ -238,18 +263,110 @@ def segment_thin_structures(
     if n < 2:
         raise ValueError(f"voxel_fraction: {voxel_fraction} leaves {n} cell; choose a finer grid")
     graph, bridges = _connected_knn_graph(points, min(k, n - 1))
-    tree = minimum_spanning_tree(graph)
-    tree = (tree + tree.T).tocsr()
     root_point = int(np.argmin(points[:, axis]))
-    order, predecessors = breadth_first_order(
-        tree, root_point, directed=False, return_predecessors=True
+    if skeleton == "spanning_tree":
+        tree = minimum_spanning_tree(graph)
+        tree = (tree + tree.T).tocsr()
+        order, predecessors = breadth_first_order(
+            tree, root_point, directed=False, return_predecessors=True
+        )
+        parent_node = predecessors.astype(np.int64)
+        parent_node[root_point] = -1
+        edge_length = np.zeros(n)
+        nonroot = order[1:]
+        edge_length[nonroot] = np.linalg.norm(
+            points[nonroot] - points[parent_node[nonroot]], axis=1
+        )
+        node_of_point = np.arange(n)
+    else:
+        order, parent_node, edge_length, node_of_point = _level_set_tree(
+            graph, root_point, level_width * height if height > 0 else 1.0
+        )
+    root_node = int(node_of_point[root_point])
+    node_segments, parents = _cut_at_bifurcations(order, parent_node, edge_length, threshold)
+    root = int(node_segments[root_node])  # the segment of the tree's root has no parent
+    point_segments = node_segments[node_of_point][cell_of_point]
+    point_segments, parents, root, merged = _merge_small_segments(
+        point_segments, parents, root, min_segment_fraction * len(all_points)
     )
-    parent_point = predecessors.astype(np.int64)
-    parent_point[root_point] = -1
-    edge_length = np.zeros(n)
-    nonroot = order[1:]
-    edge_length[nonroot] = np.linalg.norm(points[nonroot] - points[parent_point[nonroot]], axis=1)
-    parents_list, lengths, longest_list = parent_point.tolist(), edge_length.tolist(), [0.0] * n
+    details = {
+        "method": "thin_structures",
+        "skeleton": skeleton,
+        "k": int(k),
+        "bifurcation_length": float(bifurcation_length),
+        "bifurcation_unit": bifurcation_unit,
+        "threshold_units": float(threshold),
+        "voxel_fraction": float(voxel_fraction),
+        "graph_nodes": int(n),
+        "tree_nodes": len(parent_node),
+        "min_segment_fraction": float(min_segment_fraction),
+        "merged_small_segments": int(merged),
+        "bridged_components": int(bridges),
+    }
+    if skeleton == "level_sets":
+        details["level_width"] = float(level_width)
+    count = len(parents)
+    return Segmentation(point_segments, parents, root, False, np.full(count, VIRTUAL), details)
+
+
+def _level_set_tree(graph: csr_matrix, root: int, width: float):
+    """The tree of connected pieces of geodesic bands (a Reeb graph of the distance from root).
+
+    Returns the pieces in an order where every parent precedes its children,
+    every piece's parent (-1 for the root's piece), the geodesic length of the
+    edge to it, and every graph node's piece.
+    """
+    n = graph.shape[0]
+    distance, predecessors = dijkstra(graph, directed=False, indices=root, return_predecessors=True)
+    band = np.floor(distance / width).astype(np.int64)
+    edges = graph.tocoo()
+    inside = band[edges.row] == band[edges.col]
+    same_band = coo_matrix(
+        (np.ones(int(inside.sum())), (edges.row[inside], edges.col[inside])), shape=(n, n)
+    )
+    count, piece = connected_components(same_band, directed=False)
+    # Every piece is entered at its node nearest the root; the shortest path arrives there
+    # from a node of a lower band, whose piece is the parent.
+    entry_distance = np.full(count, np.inf)
+    np.minimum.at(entry_distance, piece, distance)
+    by_distance = np.lexsort((np.arange(n), distance))
+    _, first = np.unique(piece[by_distance], return_index=True)
+    entry = by_distance[first]
+    parent = np.full(count, -1, dtype=np.int64)
+    has_parent = entry != root
+    parent[has_parent] = piece[predecessors[entry[has_parent]]]
+    edge_length = np.zeros(count)
+    edge_length[has_parent] = entry_distance[has_parent] - entry_distance[parent[has_parent]]
+    order = np.lexsort((np.arange(count), entry_distance))
+    return order, parent, edge_length, piece.astype(np.int64)
+
+
+def _cut_at_bifurcations(order, parent_node, edge_length, threshold):
+    """Apply the bifurcation rule of §4.3.2 to a rooted tree of nodes.
+
+    For every node v the longest path m_v down its subtree; wherever more
+    than one child u has m_u > c the edges (v, u) to those children are cut.
+
+    Parameters
+    ----------
+    order : (n,) int
+        The nodes, every parent before its children, the root first.
+    parent_node : (n,) int64
+        Parent of every node; -1 for the root.
+    edge_length : (n,) float64
+        Length of the edge from every node to its parent (scan units).
+    threshold : float
+        c, scan units.
+
+    Returns
+    -------
+    node_segments : (n,) int64
+        Segment of every node, numbered in ``order`` of their first node.
+    parents : (S,) int64
+        Parent segment of every segment; -1 for the root's.
+    """
+    n = len(parent_node)
+    parents_list, lengths, longest_list = parent_node.tolist(), edge_length.tolist(), [0.0] * n
     for node in reversed(order.tolist()):
         parent = parents_list[node]
         if parent >= 0:
@@ -257,43 +374,23 @@ def segment_thin_structures(
             if candidate > longest_list[parent]:
                 longest_list[parent] = candidate
     longest = np.array(longest_list)
-    # A bifurcation: more than one child u with m_u > c; cut the edges to those children.
-    long_child = (parent_point >= 0) & (longest > threshold)
-    long_children_per_node = np.bincount(parent_point[long_child], minlength=n)
-    cut = long_child & (long_children_per_node[np.maximum(parent_point, 0)] > 1)
-    keep = (parent_point >= 0) & ~cut
+    long_child = (parent_node >= 0) & (longest > threshold)
+    long_children_per_node = np.bincount(parent_node[long_child], minlength=n)
+    cut = long_child & (long_children_per_node[np.maximum(parent_node, 0)] > 1)
+    keep = (parent_node >= 0) & ~cut
     kept = coo_matrix(
-        (np.ones(int(keep.sum())), (np.flatnonzero(keep), parent_point[keep])), shape=(n, n)
+        (np.ones(int(keep.sum())), (np.flatnonzero(keep), parent_node[keep])), shape=(n, n)
     )
     _, components = connected_components(kept, directed=False)
-    # Number segments in BFS order of their first point, root segment first: stable and readable.
+    # Number segments in order of their first node, root segment first: stable and readable.
     first_seen = np.full(components.max() + 1, n)
     np.minimum.at(first_seen, components[order], np.arange(n))
     renumber = np.argsort(np.argsort(first_seen))
-    point_segments = renumber[components].astype(np.int64)
-    count = int(point_segments.max()) + 1
-    parents = np.full(count, -1, dtype=np.int64)
-    for child_point in np.flatnonzero(cut):
-        parents[point_segments[child_point]] = point_segments[parent_point[child_point]]
-    root = int(point_segments[root_point])  # the segment of the MST root has no parent
-    point_segments = point_segments[cell_of_point]
-    point_segments, parents, root, merged = _merge_small_segments(
-        point_segments, parents, root, min_segment_fraction * len(all_points)
-    )
-    details = {
-        "method": "thin_structures",
-        "k": int(k),
-        "bifurcation_length": float(bifurcation_length),
-        "bifurcation_unit": bifurcation_unit,
-        "threshold_units": float(threshold),
-        "voxel_fraction": float(voxel_fraction),
-        "graph_nodes": int(n),
-        "min_segment_fraction": float(min_segment_fraction),
-        "merged_small_segments": int(merged),
-        "bridged_components": int(bridges),
-    }
-    count = len(parents)
-    return Segmentation(point_segments, parents, root, False, np.full(count, VIRTUAL), details)
+    node_segments = renumber[components].astype(np.int64)
+    parents = np.full(int(node_segments.max()) + 1, -1, dtype=np.int64)
+    for child in np.flatnonzero(cut):
+        parents[node_segments[child]] = node_segments[parent_node[child]]
+    return node_segments, parents
 
 
 def _merge_small_segments(point_segments, parents, root, minimum):

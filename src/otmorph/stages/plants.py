@@ -104,8 +104,8 @@ def segment_scan(
         :func:`segment_thin_structures`.
     settings : dict
         The sequence's ``segment`` config (k, bifurcation_length,
-        bifurcation_unit, voxel_fraction, min_segment_fraction,
-        contact_distance, root).
+        bifurcation_unit, voxel_fraction, min_segment_fraction, skeleton,
+        level_width, contact_distance, root).
     """
     started = time.perf_counter()
     arrays = read_npz(aligned)
@@ -119,6 +119,8 @@ def segment_scan(
             bifurcation_unit=settings["bifurcation_unit"],
             voxel_fraction=settings["voxel_fraction"],
             min_segment_fraction=settings["min_segment_fraction"],
+            skeleton=settings["skeleton"],
+            level_width=settings["level_width"],
         )
     else:
         segmentation = hierarchy_from_labels(
