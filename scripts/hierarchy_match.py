@@ -12,6 +12,7 @@ run_logged(
     pair=(int(snakemake.wildcards.source), int(snakemake.wildcards.target)),
     labels=snakemake.params.labels,
     up_axis=snakemake.params.up_axis,
+    skeleton=snakemake.params.skeleton,
     settings=dict(snakemake.params.settings),
     output_arrays=snakemake.output.arrays,
     output_summary=snakemake.output.summary,

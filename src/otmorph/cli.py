@@ -319,6 +319,7 @@ def _hierarchy_match(arguments):
         "pair": tuple(arguments.pair),
         "labels": arguments.labels,
         "up_axis": arguments.up_axis,
+        "skeleton": arguments.skeleton,
         "settings": {
             "consistent_labels": arguments.consistent_labels,
             "growth_points": arguments.growth_points,
@@ -514,6 +515,12 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--decay", choices=("fall", "fade"), default="fall")
     command.add_argument("--wasserstein-points", type=int, default=400)
     command.add_argument("--rescue-factor", type=float, default=2.0)
+    command.add_argument(
+        "--skeleton",
+        choices=SKELETONS,
+        default="spanning_tree",
+        help="the skeleton the segments came from (level_sets opens junctions)",
+    )
     command.add_argument("--output-arrays", required=True)
     command.add_argument("--output-summary", required=True)
     command.set_defaults(stage=_hierarchy_match)

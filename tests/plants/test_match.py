@@ -7,6 +7,7 @@ from otmorph.plants.match import match_segments
 from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
 from otmorph.plants.virtual import decay_target, growth_source
 from otmorph.synthetic.plants import PlantModel, synthetic_scan
+from tests.plants.wide_leaves import Leaf, seedling, two_wide_leaves
 
 TIMES = [0.0, 1.0, 2.0, 3.0]
 
@@ -121,3 +122,87 @@ def test_decay_falls_to_the_floor_or_stays(rng):
     np.testing.assert_array_equal(decay_target(lost, -2.0, mode="fade"), lost)
     with pytest.raises(ValueError, match="mode"):
         decay_target(lost, 0.0, mode="vanish")
+
+
+LEVEL_SETS = {"voxel_fraction": 0.02, "min_segment_fraction": 0.01, "skeleton": "level_sets"}
+
+
+def _label(labels, segmentation, segments) -> int:
+    """The true part holding most of the group's points."""
+    return int(np.bincount(labels[segmentation.group_members(segments)]).argmax())
+
+
+def _check_wide_leaf_matches(matches, scan_p, scan_q, new_labels):
+    """Leaves pair with themselves, stem or junction pieces with stem; only new leaves grow."""
+    (labels_p, segmentation_p), (labels_q, segmentation_q) = scan_p, scan_q
+    _check_complete(matches, segmentation_p, segmentation_q)
+    assert not [m for m in matches if m.kind == "decay"]
+    grown = [_label(labels_q, segmentation_q, m.target) for m in matches if m.kind == "growth"]
+    assert sorted(grown) == sorted(new_labels)
+    for match in matches:
+        if match.kind != "matched":
+            continue
+        part = _label(labels_p, segmentation_p, match.source)
+        if part == 0 or len(segmentation_p.children(match.source[0])) >= 2:
+            # the stem, or a piece of it where leaves leave: some stem piece in Q
+            assert any(
+                _label(labels_q, segmentation_q, (t,)) == 0 or len(segmentation_q.children(t)) >= 2
+                for t in match.target
+            )
+        else:
+            assert part == _label(labels_q, segmentation_q, match.target)
+
+
+@pytest.mark.parametrize("seed", [7, 8])
+def test_a_new_leaf_beside_turned_wide_leaves_is_growth(seed):
+    """Wide leaves turned by 34° between the scans, a new small leaf: leaves paired, new grows."""
+    points_p, labels_p = seedling(seed, two_wide_leaves())
+    points_q, labels_q = seedling(
+        seed + 10, [*two_wide_leaves(turn=0.6), Leaf(0.65, 0.6 + np.pi / 2, 6, 3)]
+    )
+    segmentation_p = segment_thin_structures(points_p, **LEVEL_SETS)
+    segmentation_q = segment_thin_structures(points_q, **LEVEL_SETS)
+    matches = match_segments(
+        points_p, segmentation_p, points_q, segmentation_q, rescue_factor=2.0, open_junctions=True
+    )
+    _check_wide_leaf_matches(matches, (labels_p, segmentation_p), (labels_q, segmentation_q), [3])
+
+
+@pytest.mark.parametrize("seed", [7, 8, 9])
+def test_a_grown_turned_leaf_is_not_taken_for_a_new_small_one(seed):
+    """Where a leaf was, a new small leaf now sits; the old leaf grew and turned by 57°.
+
+    d_w alone pairs the old leaf with the new one nearby (and lets the grown
+    leaf "grow" from nothing) for all three seeds; raised by the share of
+    surface a pairing loses, it pairs the leaves as they are.
+    """
+    points_p, labels_p = seedling(seed, two_wide_leaves(grown=0.7))
+    points_q, labels_q = seedling(seed + 10, [*two_wide_leaves(turn=1.0), Leaf(0.8, 0.0, 5, 2.5)])
+    segmentation_p = segment_thin_structures(points_p, **LEVEL_SETS)
+    segmentation_q = segment_thin_structures(points_q, **LEVEL_SETS)
+    matches = match_segments(
+        points_p, segmentation_p, points_q, segmentation_q, rescue_factor=2.0, open_junctions=True
+    )
+    _check_wide_leaf_matches(matches, (labels_p, segmentation_p), (labels_q, segmentation_q), [3])
+
+
+@pytest.mark.parametrize("seed", [7, 8, 9])
+def test_a_junction_is_opened_where_the_other_scan_has_none(seed):
+    """P's two blades hang from a junction piece above a third leaf; Q's all leave the stem.
+
+    Without opening, P's junction (with both blades below it) is paired with
+    one of Q's blades and the other blade is lost (all three seeds).
+    """
+    points_p, labels_p = seedling(seed, [*two_wide_leaves(grown=0.8), Leaf(0.7, np.pi / 2, 5, 2.5)])
+    points_q, labels_q = seedling(
+        seed + 10,
+        [*two_wide_leaves(turn=0.8), Leaf(0.7, np.pi / 2 + 0.8, 9, 4.5), Leaf(0.9, 4.2, 4, 2)],
+    )
+    segmentation_p = segment_thin_structures(points_p, **LEVEL_SETS)
+    assert any(len(segmentation_p.children(s)) >= 2 for s in range(1, segmentation_p.count))
+    segmentation_q = hierarchy_from_labels(points_q, labels_q)  # every leaf on the stem
+    assert set(segmentation_q.parents.tolist()) == {-1, segmentation_q.root}
+    matches = match_segments(
+        points_p, segmentation_p, points_q, segmentation_q, rescue_factor=2.0, open_junctions=True
+    )
+    _check_wide_leaf_matches(matches, (labels_p, segmentation_p), (labels_q, segmentation_q), [4])

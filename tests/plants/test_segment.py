@@ -6,7 +6,7 @@ import pytest
 from otmorph.plants.evaluate import adjusted_rand_index
 from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
 from otmorph.synthetic.plants import PlantModel, branch_cut_labels, synthetic_scan
-from tests.plants.wide_leaves import wide_leaved_seedling
+from tests.plants.wide_leaves import Leaf, seedling, two_wide_leaves
 
 TIMES = [0.0, 1.5, 3.0, 4.5]
 
@@ -137,17 +137,17 @@ def _majority_labels(segmentation, labels):
 
 def test_level_sets_keep_wide_leaves_whole():
     """The MST fans out across a wide blade and cuts it into strips; geodesic level sets do not."""
-    points, labels = wide_leaved_seedling(seed=7)
+    points, labels = seedling(7, two_wide_leaves())
     settings = {"voxel_fraction": 0.02, "min_segment_fraction": 0.01}
     strips = segment_thin_structures(points, **settings)
     whole = segment_thin_structures(points, skeleton="level_sets", **settings)
-    assert strips.count > 10  # measured 27
+    assert strips.count > 10  # measured 22-24 (seeds 7-9)
     assert whole.count == 3 and _is_tree(whole)
     assert sorted(_majority_labels(whole, labels)) == [0, 1, 2]
     assert whole.parents[whole.root] == -1 and _majority_labels(whole, labels)[whole.root] == 0
-    # The stem keeps the blades' first bands, where they still touch at the top (measured 0.81).
+    # The stem keeps the blades' first bands, where they still touch at the top (0.80-0.91).
     assert adjusted_rand_index(labels, whole.point_segments) > 0.75
-    assert adjusted_rand_index(labels, strips.point_segments) < 0.4  # measured 0.25
+    assert adjusted_rand_index(labels, strips.point_segments) < 0.45  # measured 0.32-0.36
     for segment in range(whole.count):
         if segment != whole.root:
             members = labels[whole.members(segment)]
@@ -156,7 +156,7 @@ def test_level_sets_keep_wide_leaves_whole():
 
 
 def test_level_sets_single_out_a_new_leaf():
-    points, labels = wide_leaved_seedling(seed=8, turn=0.6, new_leaf=True)
+    points, labels = seedling(8, [*two_wide_leaves(turn=0.6), Leaf(0.65, 0.6 + np.pi / 2, 6, 3)])
     segmentation = segment_thin_structures(
         points, voxel_fraction=0.02, min_segment_fraction=0.01, skeleton="level_sets"
     )

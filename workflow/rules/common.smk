@@ -100,6 +100,11 @@ def match_setting(name):
     return setting
 
 
+def segment_skeleton(wildcards):
+    """The sequence's ``segment.skeleton``; the matching opens junctions of level sets."""
+    return config["plants"][wildcards.sequence]["segment"]["skeleton"]
+
+
 def scan_times(wildcards):
     return [scan["time"] for scan in config["plants"][wildcards.sequence]["scans"]]
 

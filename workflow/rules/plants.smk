@@ -115,6 +115,7 @@ rule hierarchy_match:
     params:
         labels=sequence_setting("labels"),
         up_axis=sequence_setting("up_axis"),
+        skeleton=segment_skeleton,
         settings=sequence_setting("match"),
     script:
         "../../scripts/hierarchy_match.py"

@@ -187,8 +187,13 @@ def match_pair(
     settings: dict,
     output_arrays: str | Path,
     output_summary: str | Path,
+    skeleton: str = "spanning_tree",
 ) -> None:
     """Match the segments of scans ``pair`` = (P, Q); make the virtual segments.
+
+    ``skeleton`` is the unlabelled segmentation's (config ``segment.skeleton``):
+    with ``"level_sets"`` the walk opens junctions (see
+    :func:`otmorph.plants.match.match_segments`).
 
     Successive scans make the animation; scans two apart make the
     leave-one-out evaluation.
@@ -213,6 +218,7 @@ def match_pair(
         wasserstein_points=settings["wasserstein_points"],
         merge=labels == "none",
         rescue_factor=settings["rescue_factor"] if labels == "none" else 0.0,
+        open_junctions=labels == "none" and skeleton == "level_sets",
     )
     floor = float(points_q[:, up_index(up_axis)].min())
     virtual: dict[str, np.ndarray] = {}
