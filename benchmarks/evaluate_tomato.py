@@ -18,20 +18,67 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import yaml
+
+from otmorph.plants.evaluate import nearest_distances
+from otmorph.plants.interpolate import PointPairs, interpolate
 
 ROOT = Path(__file__).resolve().parents[1]
 TOMATO = ROOT.parent / "shared" / "data" / "tomato4d"
 WORK = ROOT / "benchmarks" / "output" / "tomato4d"
 SCANS = [("03-05.xyz", 0.0), ("03-06.xyz", 1.0), ("03-08.ply", 3.0), ("03-10.ply", 5.0)]
-# Wide cotyledons are not thin structures: a longer c and a larger minimum segment than the
-# defaults keep each blade in a few pieces (see the closing note of the plant-structure issue).
-SEGMENT = {"bifurcation_length": 0.3, "min_segment_fraction": 0.02}
+# Wide cotyledons are not thin structures: the spanning tree cuts each into 5-8 strips; the
+# level-set skeleton keeps every leaf whole (README, "segment").
+SEGMENT = {"skeleton": "level_sets"}
 
 
 def _seconds(log: Path) -> float:
     match = re.search(r"finished in ([0-9.]+) s", log.read_text())
     return float(match.group(1)) if match else float("nan")
+
+
+def _matches(results: Path, source: int, target: int) -> str:
+    """One pair's matches as 'P segments → Q segments' with the segments' point shares."""
+    shares = []
+    for index in (source, target):
+        segments = np.load(results / f"segment/scan_{index:03d}.npz")["segments"]
+        shares.append(np.bincount(segments) / len(segments))
+    pair = json.loads((results / f"match/{source:03d}_{target:03d}.json").read_text())
+    parts = []
+    for match in pair["matches"]:
+        sides = [
+            "+".join(f"{s} ({100 * shares[side][s]:.0f} %)" for s in match[key]) or "—"
+            for side, key in ((0, "source_segments"), (1, "target_segments"))
+        ]
+        parts.append(f"{sides[0]} → {sides[1]} {match['kind']}")
+    return "; ".join(parts)
+
+
+def _day_three(results: Path, evaluation: dict) -> list[str]:
+    """Where the segment-wise reconstruction of day 3 misses, and what the real scans score."""
+    scale = evaluation["unit_cube_scale"]
+    clouds = [np.load(results / f"segment/scan_{i:03d}.npz")["points"] for i in range(len(SCANS))]
+    segments = np.load(results / "segment/scan_002.npz")["segments"]
+    pairs = PointPairs.from_arrays(dict(np.load(results / "transport/001_003.npz")))
+    reconstruction = interpolate(pairs, 0.5)
+    backward = nearest_distances(clouds[2], reconstruction) * scale
+    lines = [
+        "Day 3 from days 1 and 5, segment-wise, scan → reconstruction by day-3 segment "
+        "(mean; share of the scan's points):",
+        "",
+    ]
+    for segment in range(segments.max() + 1):
+        inside = segments == segment
+        lines.append(
+            f"- segment {segment}: {backward[inside].mean():.4f} ({100 * inside.mean():.0f} %)"
+        )
+    lines += ["", "The real scans as a 'reconstruction' of day 3 (mean, both ways):", ""]
+    for name, cloud in (("day 1", clouds[1]), ("day 5", clouds[3])):
+        forward = nearest_distances(cloud, clouds[2]).mean() * scale
+        back = nearest_distances(clouds[2], cloud).mean() * scale
+        lines.append(f"- {name}: {forward:.4f} / {back:.4f}")
+    return lines
 
 
 def main() -> None:
@@ -97,6 +144,12 @@ def main() -> None:
             f"| {SCANS[index][1]:g} → {SCANS[index + 1][1]:g} | {counts['matched']} | "
             f"{counts['growth']} | {counts['decay']} | {seconds:.2f} |"
         )
+    lines += ["", "Matches (segment numbers as in the pictures; share of the scan's points):", ""]
+    for source, target in [(i, i + 1) for i in range(len(SCANS) - 1)] + [(1, 3)]:
+        lines.append(
+            f"- days {SCANS[source][1]:g} → {SCANS[target][1]:g}: "
+            + _matches(results, source, target)
+        )
     lines += [
         "",
         "| scans | transport pairs | problems | ot_solve s |",
@@ -136,6 +189,7 @@ def main() -> None:
         f"(evaluate {_seconds(logs / 'evaluate.log'):.1f} s; thesis, Komatsuna: mean 0.001728, "
         "std 0.001130, max 0.00788).",
     ]
+    lines += ["", *_day_three(results, evaluation)]
     text = "\n".join(lines) + "\n"
     (WORK / "evaluation.md").write_text(text, encoding="utf-8")
     print(text)

@@ -177,15 +177,16 @@ clouds = [synthetic_scan(model, index, labels="none").points for index in (1, 2)
 clouds = [cloud[np.sort(rng.choice(len(cloud), min(COUNT, len(cloud)), replace=False))]
           for cloud in clouds]
 # timed
-segmentations = [segment_thin_structures(cloud, voxel_fraction=0.02, min_segment_fraction=0.01)
-                 for cloud in clouds]
+segmentations = [segment_thin_structures(cloud, voxel_fraction=0.02, min_segment_fraction=0.01,
+                                         skeleton=SKELETON) for cloud in clouds]
 match_segments(clouds[0], segmentations[0], clouds[1], segmentations[1], merge=True,
-               rescue_factor=2.0)
+               rescue_factor=2.0, open_junctions=SKELETON == "level_sets")
 """
-for _count in (5000, 50000, 260000):
-    CASES[f"segment 2 scans + match, {_count:,} points each (synthetic large)"] = (
-        f"COUNT = {_count}\n" + _STRUCTURE
-    )
+for _skeleton, _label in (("spanning_tree", ""), ("level_sets", ", level-set skeleton")):
+    for _count in (5000, 50000, 260000):
+        CASES[f"segment 2 scans + match, {_count:,} points each (synthetic large{_label})"] = (
+            f"COUNT = {_count}\nSKELETON = {_skeleton!r}\n" + _STRUCTURE
+        )
 
 _EXACT = """
 import numpy as np
