@@ -4,7 +4,7 @@ import numpy as np
 import ot
 import pytest
 
-from otmorph.plants.wasserstein import wasserstein2
+from otmorph.plants.wasserstein import GroupDistances, wasserstein2
 from otmorph.synthetic.plants import PlantModel, synthetic_scan
 
 
@@ -36,6 +36,41 @@ def test_quantised_error_is_small_and_within_its_bound():
         errors.append(error / exact.distance)
     # measured: at most 0.7 % (0.06 mm on an 8.4 mm distance)
     assert max(errors) < 0.02, errors
+
+
+def test_group_distances_reuse_each_groups_quantisation_within_the_bound():
+    """The matching's cached W2: exact below max_points, else within √3 · cell of the exact."""
+    model = PlantModel([0.0, 2.0, 3.0, 5.0], preset="ci", seed=1)
+    earlier, later = synthetic_scan(model, 2), synthetic_scan(model, 3)
+    groups = GroupDistances((earlier.points, later.points), max_points=200)
+    pairs = ((0, 0), (2, 2), (1, 3), (0, 2), (0, 3))
+    first_values = []
+    for part_p, part_q in pairs:
+        indices = (
+            np.flatnonzero(earlier.true_labels == part_p),
+            np.flatnonzero(later.true_labels == part_q),
+        )
+        exact = wasserstein2(earlier.points[indices[0]], later.points[indices[1]], 5000)
+        cached = groups.distance((part_p, part_q), indices)
+        assert exact.exact and not cached.exact
+        assert abs(cached.distance - exact.distance) <= cached.error_bound
+        assert abs(cached.distance - exact.distance) < 0.02 * exact.distance
+        first_values.append(cached.distance)
+    measures = len(groups._measures)
+    again = [
+        groups.distance(
+            (p, q),
+            (np.flatnonzero(earlier.true_labels == p), np.flatnonzero(later.true_labels == q)),
+        ).distance
+        for p, q in pairs
+    ]
+    assert again == first_values and len(groups._measures) == measures  # nothing recomputed
+    small = (np.arange(50), np.arange(60))
+    np.testing.assert_allclose(
+        groups.distance(("a", "b"), small).distance,
+        wasserstein2(earlier.points[:50], later.points[:60]).distance,
+        rtol=1e-12,
+    )
 
 
 def test_bad_input():

@@ -36,7 +36,7 @@ from scipy.optimize import linear_sum_assignment
 
 from otmorph.plants.segment import Segmentation
 from otmorph.plants.voxels import cell_keys
-from otmorph.plants.wasserstein import DEFAULT_MAX_POINTS, wasserstein2
+from otmorph.plants.wasserstein import DEFAULT_MAX_POINTS, GroupDistances
 
 MATCH_KINDS = ("matched", "growth", "decay")
 # A merge must lower d_w by at least this share, so that noise does not merge.
@@ -90,7 +90,7 @@ def match_segments(
     segmentation_p, segmentation_q : Segmentation
     by : {"shape", "labels"}
     wasserstein_points : int
-        Support size solved exactly by d_w (see :func:`otmorph.plants.wasserstein.wasserstein2`).
+        Support size solved exactly by d_w (see :class:`otmorph.plants.wasserstein.GroupDistances`).
     merge : bool
         Merge split segments (``by="shape"``). Meant for geometric
         segmentations, where a new branch splits its parent segment; labelled
@@ -153,7 +153,7 @@ class _Matcher:
             [segmentation.members(s) for s in range(segmentation.count)]
             for segmentation in self.segmentations
         )
-        self.wasserstein_points = wasserstein_points
+        self.distances = GroupDistances(self.points, wasserstein_points)
         self.cache: dict[tuple[tuple[int, ...], tuple[int, ...]], float | None] = {}
         # One grid for both scans, cells 1 % of the larger bounding-box diagonal.
         both = np.concatenate(self.points)
@@ -174,9 +174,7 @@ class _Matcher:
             if len(indices[0]) == 0 or len(indices[1]) == 0:
                 self.cache[key] = None
             else:
-                self.cache[key] = wasserstein2(
-                    self.points[0][indices[0]], self.points[1][indices[1]], self.wasserstein_points
-                ).distance
+                self.cache[key] = self.distances.distance(key, indices).distance
         return self.cache[key]
 
     def subtree(self, side, segment) -> list[int]:

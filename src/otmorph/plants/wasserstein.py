@@ -69,22 +69,101 @@ def wasserstein2(
     origin = both.min(axis=0)
     extent = float(np.max(both.max(axis=0) - origin)) or 1.0
 
-    # The finest grid (steps of 1.25) on which neither set occupies more than max_points cells;
-    # the search starts at the size that suits a surface and walks down or up from there.
-    def occupied(cell):
-        return max(_cell_count(first, origin, cell), _cell_count(second, origin, cell))
+    start = extent / np.sqrt(max_points)
 
-    cell = extent / np.sqrt(max_points)
-    if occupied(cell) <= max_points:
-        while cell > extent / max_points and occupied(cell / 1.25) <= max_points:
-            cell /= 1.25
-    else:
-        while occupied(cell) > max_points:
-            cell *= 1.25
+    def cell_of(rung: int) -> float:
+        return start * 1.25**rung
+
+    def fits(rung: int) -> bool:
+        cell = cell_of(rung)
+        return all(_cell_count(points, origin, cell) <= max_points for points in (first, second))
+
+    cell = cell_of(_finest_rung(fits, extent / max_points, cell_of))
     support_first, mass_first = _quantise(first, origin, cell)
     support_second, mass_second = _quantise(second, origin, cell)
     distance = _exact(support_first, mass_first, support_second, mass_second)
     return WassersteinResult(distance, False, float(cell), float(np.sqrt(3.0) * cell))
+
+
+class GroupDistances:
+    """W2 between many point groups of two fixed scans, each group quantised once per grid.
+
+    The segment matching compares the same groups with many partners. Here
+    every grid is one of a ladder shared by the whole scan pair (origin at
+    the pair's minimum, cells (extent / √max_points) · 1.25^k), so a group's
+    cell counts and quantised measure are computed once per rung and kept;
+    the rung of a pair is the finest on which both groups fit, as in
+    :func:`wasserstein2` (whose grids are the pair's own, so the two differ
+    within the same error bound).
+
+    Parameters
+    ----------
+    points : tuple of (n, 3), (m, 3) float64
+        The two scans.
+    max_points : int
+        As in :func:`wasserstein2`.
+    """
+
+    def __init__(self, points, max_points: int = DEFAULT_MAX_POINTS):
+        if max_points < 1:
+            raise ValueError(f"max_points: expected ≥ 1, received {max_points}")
+        self.points = tuple(checked_points(p, f"points[{i}]") for i, p in enumerate(points))
+        both = np.concatenate(self.points)
+        self.origin = both.min(axis=0)
+        self.extent = float(np.max(both.max(axis=0) - self.origin)) or 1.0
+        self.max_points = max_points
+        self.start = self.extent / np.sqrt(max_points)
+        self._counts: dict = {}
+        self._measures: dict = {}
+
+    def distance(self, groups, indices) -> WassersteinResult:
+        """W2 between group ``groups[0]`` of scan P and ``groups[1]`` of scan Q.
+
+        ``groups`` are hashable names of the groups (kept as cache keys),
+        ``indices`` their (k,) point indices into each scan.
+        """
+        sets = [self.points[side][indices[side]] for side in (0, 1)]
+        if all(len(points) <= self.max_points for points in sets):
+            return WassersteinResult(_exact(sets[0], None, sets[1], None), True, 0.0, 0.0)
+
+        def count(side, rung):
+            key = (side, groups[side], rung)
+            if key not in self._counts:
+                self._counts[key] = _cell_count(sets[side], self.origin, self._cell(rung))
+            return self._counts[key]
+
+        def fits(rung) -> bool:
+            return all(count(side, rung) <= self.max_points for side in (0, 1))
+
+        rung = _finest_rung(fits, self.extent / self.max_points, self._cell)
+        cell = self._cell(rung)
+        measures = []
+        for side in (0, 1):
+            key = (side, groups[side], rung)
+            if key not in self._measures:
+                self._measures[key] = _quantise(sets[side], self.origin, cell)
+            measures.append(self._measures[key])
+        distance = _exact(measures[0][0], measures[0][1], measures[1][0], measures[1][1])
+        return WassersteinResult(distance, False, float(cell), float(np.sqrt(3.0) * cell))
+
+    def _cell(self, rung: int) -> float:
+        return self.start * 1.25**rung
+
+
+def _finest_rung(fits, smallest: float, cell_of) -> int:
+    """The finest rung k of a ladder of cells ``cell_of(k)`` on which ``fits(k)``.
+
+    The search starts at rung 0 (the size that suits a surface) and walks
+    down (not below the cell ``smallest``) or up from there.
+    """
+    rung = 0
+    if fits(0):
+        while cell_of(rung) > smallest and fits(rung - 1):
+            rung -= 1
+    else:
+        while not fits(rung):
+            rung += 1
+    return rung
 
 
 def _cell_count(points, origin, cell) -> int:
