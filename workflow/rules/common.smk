@@ -91,18 +91,13 @@ def synthetic_truths(wildcards):
     return [path[: -len(".ply")] + ".truth.npz" for path in paths]
 
 
-def match_setting(name):
-    """An input function returning ``config["plants"][sequence]["match"][name]``."""
+def section_setting(section, name):
+    """An input function returning ``config["plants"][sequence][section][name]``."""
 
     def setting(wildcards):
-        return config["plants"][wildcards.sequence]["match"][name]
+        return config["plants"][wildcards.sequence][section][name]
 
     return setting
-
-
-def segment_skeleton(wildcards):
-    """The sequence's ``segment.skeleton``; the matching opens junctions of level sets."""
-    return config["plants"][wildcards.sequence]["segment"]["skeleton"]
 
 
 def scan_times(wildcards):

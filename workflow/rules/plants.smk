@@ -115,7 +115,7 @@ rule hierarchy_match:
     params:
         labels=sequence_setting("labels"),
         up_axis=sequence_setting("up_axis"),
-        skeleton=segment_skeleton,
+        skeleton=section_setting("segment", "skeleton"),
         settings=sequence_setting("match"),
     script:
         "../../scripts/hierarchy_match.py"
@@ -140,7 +140,7 @@ rule ot_solve:
         runtime=60,
     params:
         settings=sequence_setting("transport"),
-        decay=match_setting("decay"),
+        decay=section_setting("match", "decay"),
     script:
         "../../scripts/ot_solve.py"
 
