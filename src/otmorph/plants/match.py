@@ -245,14 +245,13 @@ class _Matcher:
     def _children(self, group_p, group_q, assigned) -> tuple[list[int], list[int]]:
         """The unassigned children of both groups."""
         return tuple(
-            [
-                c
-                for s in group
-                for c in self.segmentations[side].children(s)
-                if c not in assigned[side]
-            ]
+            [c for s in group for c in self._free_children(side, s, assigned)]
             for side, group in ((0, group_p), (1, group_q))
         )
+
+    def _free_children(self, side: int, segment: int, assigned) -> list[int]:
+        """The children of ``segment`` on ``side`` that no match holds yet."""
+        return [c for c in self.segmentations[side].children(segment) if c not in assigned[side]]
 
     def _pair_children(self, children_p, children_q, group_p, group_q, assigned, matches):
         """Pair two child lists with the least total d_w; the rest grew or was lost.
@@ -326,19 +325,14 @@ class _Matcher:
         Yields ``(opened, below)``: the junctions that join the parent's group
         and the children that take their place.
         """
-        segmentation = self.segmentations[side]
-
-        def below(segment):
-            return [c for c in segmentation.children(segment) if c not in assigned[side]]
-
-        first = below(junction)
+        first = self._free_children(side, junction, assigned)
         if len(first) < 2:
             return
         yield [junction], first
         opened, leaves, stack = [junction], [], list(reversed(first))
         while stack:
             segment = stack.pop()
-            following = below(segment)
+            following = self._free_children(side, segment, assigned)
             if len(following) >= 2:
                 opened.append(segment)
                 stack.extend(reversed(following))
@@ -442,21 +436,18 @@ class _Matcher:
     def _merge(self, group_p, group_q, assigned) -> float | None:
         """Merge children of Q's group into it while that lowers the cost; the final d_w.
 
-        The cost is d_w for labelled parts and :meth:`_group_cost` for
-        geometric segmentations, where (with ``open_junctions``) a child
-        that is only a junction may also be merged together with one of its
-        descendants (the junction
-        alone is too small to lower the cost; with the piece of the split
-        segment behind it, it does). A child of Q that is closer to some
+        Only for geometric segmentations (``merge``); the cost is
+        :meth:`_group_cost`. With ``open_junctions`` a child that is only a
+        junction may also be merged together with one of its descendants (the
+        junction alone is too small to lower the cost; with the piece of the
+        split segment behind it, it does). A child of Q that is closer to some
         child of P's group than the merged groups are to each other is a
         child correspondence, not a piece of a split segment, and is not merged.
         """
         distance = self.distance(group_p, group_q)
         if distance is None or not self.merge:
             return distance
-        children_p = [
-            c for s in group_p for c in self.segmentations[0].children(s) if c not in assigned[0]
-        ]
+        children_p, _ = self._children(group_p, (), assigned)
         cost = self._group_cost(group_p, group_q)
         while True:
             best = None
@@ -485,20 +476,15 @@ class _Matcher:
         junction (two or more unassigned children) the path from it down
         through junctions to each segment below.
         """
-        segmentation = self.segmentations[1]
-
-        def below(segment):
-            return [c for c in segmentation.children(segment) if c not in assigned[1]]
-
         for segment in list(group_q):
-            for child in below(segment):
+            for child in self._free_children(1, segment, assigned):
                 yield [child]
                 if not self.open_junctions:
                     continue
                 stack = [[child]]
                 while stack:
                     path = stack.pop()
-                    following = below(path[-1])
+                    following = self._free_children(1, path[-1], assigned)
                     if len(following) < 2:
                         continue
                     for descendant in following:
