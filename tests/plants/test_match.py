@@ -132,9 +132,21 @@ def _label(labels, segmentation, segments) -> int:
     return int(np.bincount(labels[segmentation.group_members(segments)]).argmax())
 
 
-def _check_wide_leaf_matches(matches, scan_p, scan_q, new_labels):
-    """Leaves pair with themselves, stem or junction pieces with stem; only new leaves grow."""
-    (labels_p, segmentation_p), (labels_q, segmentation_q) = scan_p, scan_q
+def _check_wide_leaf_matches(scan_p, scan_q, new_labels, segmentation_p=None, segmentation_q=None):
+    """Match two wide-leaved seedlings on level sets and check the result.
+
+    ``scan_p``, ``scan_q`` are (points, true labels); a scan's segmentation is
+    its level sets unless given. Leaves must pair with themselves, stem or
+    junction pieces with a stem piece, and only the parts ``new_labels`` grow.
+    """
+    (points_p, labels_p), (points_q, labels_q) = scan_p, scan_q
+    if segmentation_p is None:
+        segmentation_p = segment_thin_structures(points_p, **LEVEL_SETS)
+    if segmentation_q is None:
+        segmentation_q = segment_thin_structures(points_q, **LEVEL_SETS)
+    matches = match_segments(
+        points_p, segmentation_p, points_q, segmentation_q, rescue_factor=2.0, open_junctions=True
+    )
     _check_complete(matches, segmentation_p, segmentation_q)
     assert not [m for m in matches if m.kind == "decay"]
     grown = [_label(labels_q, segmentation_q, m.target) for m in matches if m.kind == "growth"]
@@ -156,16 +168,9 @@ def _check_wide_leaf_matches(matches, scan_p, scan_q, new_labels):
 @pytest.mark.parametrize("seed", [7, 8])
 def test_a_new_leaf_beside_turned_wide_leaves_is_growth(seed):
     """Wide leaves turned by 34° between the scans, a new small leaf: leaves paired, new grows."""
-    points_p, labels_p = seedling(seed, two_wide_leaves())
-    points_q, labels_q = seedling(
-        seed + 10, [*two_wide_leaves(turn=0.6), Leaf(0.65, 0.6 + np.pi / 2, 6, 3)]
-    )
-    segmentation_p = segment_thin_structures(points_p, **LEVEL_SETS)
-    segmentation_q = segment_thin_structures(points_q, **LEVEL_SETS)
-    matches = match_segments(
-        points_p, segmentation_p, points_q, segmentation_q, rescue_factor=2.0, open_junctions=True
-    )
-    _check_wide_leaf_matches(matches, (labels_p, segmentation_p), (labels_q, segmentation_q), [3])
+    scan_p = seedling(seed, two_wide_leaves())
+    scan_q = seedling(seed + 10, [*two_wide_leaves(turn=0.6), Leaf(0.65, 0.6 + np.pi / 2, 6, 3)])
+    _check_wide_leaf_matches(scan_p, scan_q, [3])
 
 
 @pytest.mark.parametrize("seed", [7, 8, 9])
@@ -176,14 +181,9 @@ def test_a_grown_turned_leaf_is_not_taken_for_a_new_small_one(seed):
     leaf "grow" from nothing) for all three seeds; raised by the share of
     surface a pairing loses, it pairs the leaves as they are.
     """
-    points_p, labels_p = seedling(seed, two_wide_leaves(grown=0.7))
-    points_q, labels_q = seedling(seed + 10, [*two_wide_leaves(turn=1.0), Leaf(0.8, 0.0, 5, 2.5)])
-    segmentation_p = segment_thin_structures(points_p, **LEVEL_SETS)
-    segmentation_q = segment_thin_structures(points_q, **LEVEL_SETS)
-    matches = match_segments(
-        points_p, segmentation_p, points_q, segmentation_q, rescue_factor=2.0, open_junctions=True
-    )
-    _check_wide_leaf_matches(matches, (labels_p, segmentation_p), (labels_q, segmentation_q), [3])
+    scan_p = seedling(seed, two_wide_leaves(grown=0.7))
+    scan_q = seedling(seed + 10, [*two_wide_leaves(turn=1.0), Leaf(0.8, 0.0, 5, 2.5)])
+    _check_wide_leaf_matches(scan_p, scan_q, [3])
 
 
 @pytest.mark.parametrize("seed", [7, 8, 9])
@@ -193,16 +193,13 @@ def test_a_junction_is_opened_where_the_other_scan_has_none(seed):
     Without opening, P's junction (with both blades below it) is paired with
     one of Q's blades and the other blade is lost (all three seeds).
     """
-    points_p, labels_p = seedling(seed, [*two_wide_leaves(grown=0.8), Leaf(0.7, np.pi / 2, 5, 2.5)])
-    points_q, labels_q = seedling(
+    scan_p = seedling(seed, [*two_wide_leaves(grown=0.8), Leaf(0.7, np.pi / 2, 5, 2.5)])
+    scan_q = seedling(
         seed + 10,
         [*two_wide_leaves(turn=0.8), Leaf(0.7, np.pi / 2 + 0.8, 9, 4.5), Leaf(0.9, 4.2, 4, 2)],
     )
-    segmentation_p = segment_thin_structures(points_p, **LEVEL_SETS)
+    segmentation_p = segment_thin_structures(scan_p[0], **LEVEL_SETS)
     assert any(len(segmentation_p.children(s)) >= 2 for s in range(1, segmentation_p.count))
-    segmentation_q = hierarchy_from_labels(points_q, labels_q)  # every leaf on the stem
+    segmentation_q = hierarchy_from_labels(*scan_q)  # every leaf on the stem
     assert set(segmentation_q.parents.tolist()) == {-1, segmentation_q.root}
-    matches = match_segments(
-        points_p, segmentation_p, points_q, segmentation_q, rescue_factor=2.0, open_junctions=True
-    )
-    _check_wide_leaf_matches(matches, (labels_p, segmentation_p), (labels_q, segmentation_q), [4])
+    _check_wide_leaf_matches(scan_p, scan_q, [4], segmentation_p, segmentation_q)
