@@ -63,7 +63,11 @@ def test_an_infeasible_support_is_caught(rng):
     uniform = np.full(40, 1 / 40)
     assert support_is_feasible(support, uniform, uniform) is False
     with pytest.raises(InfeasibleSupportError, match="no plan on the"):
-        sparse_sinkhorn(x, y, k=1, make_feasible=False)
+        sparse_sinkhorn(x, y, k=1, make_feasible=False, guide="none")
+    # the coarse guide sends 20 points' worth of each big cluster towards the other side
+    # before the neighbours are taken, so here k = 1 is feasible without extra edges
+    guided = sparse_sinkhorn(x, y, k=1, make_feasible=False, tol=1e-5, max_iter=100000)
+    assert guided.converged and guided.diagnostics["added_edges"] == 0
     augmented = knn_support(x, y, k=1)
     assert augmented.added_edges > 0 and support_is_feasible(augmented, uniform, uniform)
     assert sparse_sinkhorn(x, y, k=1, tol=1e-5, max_iter=100000).converged

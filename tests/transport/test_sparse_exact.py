@@ -66,7 +66,7 @@ def test_an_infeasible_support_is_refused(rng):
     x = np.concatenate([rng.normal(0, 0.01, (30, 3)), rng.normal(0, 0.01, (10, 3)) + 5.0])
     y = np.concatenate([rng.normal(0, 0.01, (10, 3)), rng.normal(0, 0.01, (30, 3)) + 5.0])
     with pytest.raises(InfeasibleSupportError, match="no plan on the"):
-        sparse_network_simplex(x, y, k=1, make_feasible=False)
+        sparse_network_simplex(x, y, k=1, make_feasible=False, guide="none")
     support = knn_support(x, y, k=1, make_feasible=False)
     with pytest.raises(InfeasibleSupportError):
         sparse_network_simplex(x, y, support=support)

@@ -6,12 +6,16 @@ Public API::
     sparse_sinkhorn(x, y, a=None, b=None, k=15, ...)    -> SinkhornResult
     sparse_network_simplex(x, y, a=None, b=None, k=15)  -> SparseExactResult
     knn_support(x, y, k=15, ...) / support_is_feasible  -> Support / bool
+    guided_positions(x, y, a, b, clusters=1000)         -> (n, d) coarse-guided P
+    squared_euclidean_lower_bound(x, y, a, b, g)        -> float (dual bound)
     round_plan(plan)                                    -> RoundedPairs
 
 Implementations live in private modules and are re-exported here.
 """
 
-from otmorph.transport._cloud_problem import InfeasibleSupportError
+from otmorph.transport._cloud_problem import GUIDES, InfeasibleSupportError
+from otmorph.transport._coarse_guide import guided_positions
+from otmorph.transport._dual_bound import squared_euclidean_lower_bound
 from otmorph.transport._exact import EXACT_SOLVERS, ExactResult, solve_exact
 from otmorph.transport._rounding import RoundedPairs, round_plan
 from otmorph.transport._sinkhorn import (
@@ -25,6 +29,7 @@ from otmorph.transport._weights import check_weights
 
 __all__ = [
     "EXACT_SOLVERS",
+    "GUIDES",
     "ExactResult",
     "InfeasibleSupportError",
     "RoundedPairs",
@@ -33,10 +38,12 @@ __all__ = [
     "SparseExactResult",
     "Support",
     "check_weights",
+    "guided_positions",
     "knn_support",
     "round_plan",
     "solve_exact",
     "sparse_network_simplex",
     "sparse_sinkhorn",
+    "squared_euclidean_lower_bound",
     "support_is_feasible",
 ]

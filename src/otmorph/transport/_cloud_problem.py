@@ -7,8 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from otmorph.arrays import checked_points
+from otmorph.transport._coarse_guide import guided_positions
 from otmorph.transport._support import Support, knn_support, morton_order, support_is_feasible
 from otmorph.transport._weights import check_weights
+
+GUIDES = ("coarse", "none")
 
 
 class InfeasibleSupportError(ValueError):
@@ -27,6 +30,8 @@ class CloudProblem:
         Masses of the sorted points; b rescaled to a's total.
     order_x, order_y : (n,), (m,) int64
         Sorted position → input index (identity for a caller's support).
+    x, y : (n, d), (m, d) float64
+        The sorted points.
     """
 
     support: Support
@@ -34,10 +39,19 @@ class CloudProblem:
     b: np.ndarray
     order_x: np.ndarray
     order_y: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
 
 
-def cloud_problem(x, y, a, b, k, make_feasible, cost, support=None) -> CloudProblem:
+def cloud_problem(
+    x, y, a, b, k, make_feasible, cost, support=None, guide="coarse", coarse_clusters=1000
+) -> CloudProblem:
     """Check the inputs and build (or check) the support; see :func:`sparse_sinkhorn`.
+
+    ``guide="coarse"`` takes the kNN graphs from P's positions moved by the
+    coarse transport (:mod:`otmorph.transport._coarse_guide`, at most
+    ``coarse_clusters`` clusters a cloud); ``"none"`` from P itself (the
+    thesis' support).
 
     Raises
     ------
@@ -51,6 +65,8 @@ def cloud_problem(x, y, a, b, k, make_feasible, cost, support=None) -> CloudProb
     y = checked_points(y, "y", dimensions=None)
     if x.shape[1] != y.shape[1]:
         raise ValueError(f"y: expected {x.shape[1]} columns like x, received {y.shape[1]}")
+    if guide not in GUIDES:
+        raise ValueError(f"guide: expected one of {GUIDES}, received {guide!r}")
     n, m = len(x), len(y)
     a = np.full(n, 1.0 / n) if a is None else a
     b = np.full(m, 1.0 / m) if b is None else b
@@ -66,8 +82,10 @@ def cloud_problem(x, y, a, b, k, make_feasible, cost, support=None) -> CloudProb
         order_x = morton_order(x, both.min(axis=0), both.max(axis=0))
         order_y = morton_order(y, both.min(axis=0), both.max(axis=0))
         a, b = a[order_x], b[order_y]
+        x, y = x[order_x], y[order_y]
+        positions = guided_positions(x, y, a, b, coarse_clusters) if guide == "coarse" else None
         support = knn_support(
-            x[order_x], y[order_y], k, a, b, make_feasible=make_feasible, cost=cost
+            x, y, k, a, b, make_feasible=make_feasible, cost=cost, guide=positions
         )
     elif support.shape != (n, m):
         raise ValueError(f"support: expected shape ({n}, {m}), received {support.shape}")
@@ -86,4 +104,4 @@ def cloud_problem(x, y, a, b, k, make_feasible, cost, support=None) -> CloudProb
             f"{int((~has_edge_p).sum())} points of P and {int((~has_edge_q).sum())} of Q "
             "have no edge in the support"
         )
-    return CloudProblem(support, a, b, order_x, order_y)
+    return CloudProblem(support, a, b, order_x, order_y, x, y)

@@ -101,6 +101,8 @@ def sparse_sinkhorn(
     epsilon_factor: float = 0.1,
     threads: int = 1,
     warn: bool = True,
+    guide: str = "coarse",
+    coarse_clusters: int = 1000,
 ) -> SinkhornResult:
     """Entropic OT between two point clouds on the kNN support.
 
@@ -125,7 +127,8 @@ def sparse_sinkhorn(
         Augment the support so a plan exists (default); else check it and raise.
     cost : {"sqeuclidean", "euclidean"}
     support : Support, optional
-        A prebuilt support (then ``k``, ``make_feasible`` and ``cost`` are unused).
+        A prebuilt support (then ``k``, ``make_feasible``, ``cost``, ``guide`` and
+        ``coarse_clusters`` are unused).
     epsilon_factor : float
         ε relative to the median edge cost when ``epsilon`` is not given.
     threads : int
@@ -134,6 +137,11 @@ def sparse_sinkhorn(
     warn : bool
         Warn when not converged (callers on threads pass False and read
         ``converged`` and ``message``: warning capture is not thread-safe).
+    guide : {"coarse", "none"}
+        Take the kNN graphs from P moved by the coarse transport (default) or
+        from P itself (the thesis' support); see :mod:`otmorph.transport._coarse_guide`.
+    coarse_clusters : int
+        Voxel clusters per cloud of the coarse transport, at most.
 
     Raises
     ------
@@ -147,7 +155,7 @@ def sparse_sinkhorn(
     """
     if tol <= 0 or max_iter < 1:
         raise ValueError(f"tol, max_iter: expected > 0 and ≥ 1, received {tol}, {max_iter}")
-    problem = cloud_problem(x, y, a, b, k, make_feasible, cost, support)
+    problem = cloud_problem(x, y, a, b, k, make_feasible, cost, support, guide, coarse_clusters)
     support, a, b, order_x, order_y = (
         problem.support,
         problem.a,

@@ -24,6 +24,7 @@ import numpy as np
 from scipy import sparse
 
 from otmorph.transport._cloud_problem import InfeasibleSupportError, cloud_problem
+from otmorph.transport._dual_bound import squared_euclidean_lower_bound
 from otmorph.transport._support import Support
 
 _ITERATION_LIMIT = 10**12  # POT's default (1e5) silently stops early from ~10k points
@@ -41,7 +42,9 @@ class SparseExactResult:
     marginal_error : float
         ‖T 1 − a‖₁ + ‖Tᵀ 1 − b‖₁.
     diagnostics : dict
-        Support sizes, non-zeros, POT's result code.
+        Support sizes, non-zeros, POT's result code, and for the squared
+        Euclidean cost ``lower_bound`` (the dual bound on the optimum over all
+        pairs) and ``optimality_gap`` = (cost − lower_bound) / cost.
     """
 
     plan: sparse.csr_matrix
@@ -59,6 +62,8 @@ def sparse_network_simplex(
     make_feasible: bool = True,
     cost: str = "sqeuclidean",
     support: Support | None = None,
+    guide: str = "coarse",
+    coarse_clusters: int = 1000,
 ) -> SparseExactResult:
     """Exact OT between two point clouds restricted to the kNN support.
 
@@ -76,7 +81,13 @@ def sparse_network_simplex(
         Augment the support so a plan exists (default); else check it and raise.
     cost : {"sqeuclidean", "euclidean"}
     support : Support, optional
-        A prebuilt support (then ``k``, ``make_feasible`` and ``cost`` are unused).
+        A prebuilt support (then ``k``, ``make_feasible``, ``cost``, ``guide`` and
+        ``coarse_clusters`` are unused).
+    guide : {"coarse", "none"}
+        Take the kNN graphs from P moved by the coarse transport (default) or
+        from P itself (the thesis' support); see :mod:`otmorph.transport._coarse_guide`.
+    coarse_clusters : int
+        Voxel clusters per cloud of the coarse transport, at most.
 
     Raises
     ------
@@ -87,7 +98,7 @@ def sparse_network_simplex(
     """
     import ot
 
-    problem = cloud_problem(x, y, a, b, k, make_feasible, cost, support)
+    problem = cloud_problem(x, y, a, b, k, make_feasible, cost, support, guide, coarse_clusters)
     support, a, b = problem.support, problem.a, problem.b
     n, m = support.shape
     offset = float(support.costs.mean()) + 1.0
@@ -114,6 +125,9 @@ def sparse_network_simplex(
     value = float(np.sum(values * squared[positions]))  # no BLAS: see _sinkhorn
     row_error = np.abs(np.bincount(rows, values, n) - a).sum()
     column_error = np.abs(np.bincount(columns, values, m) - b).sum()
+    bound = None
+    if cost == "sqeuclidean":
+        bound = squared_euclidean_lower_bound(problem.x, problem.y, a, b, np.asarray(log["v"]))
     result = sparse.csr_matrix(
         (values, (problem.order_x[rows], problem.order_y[columns])), shape=(n, m)
     )
@@ -127,5 +141,13 @@ def sparse_network_simplex(
             "added_edges": support.added_edges,
             "nonzeros": int(keep.sum()),
             "result_code": int(log["result_code"]),
+            # certified: the optimum over *all* pairs lies in [lower_bound, cost]
+            "lower_bound": bound,
+            "optimality_gap": None if bound is None else _relative_gap(value, bound),
         },
     )
+
+
+def _relative_gap(value: float, bound: float) -> float:
+    """(value − bound) / value, 0 for a zero-cost plan; ≥ 0 up to rounding."""
+    return max(0.0, (value - bound) / value) if value > 0 else 0.0

@@ -60,6 +60,7 @@ def knn_support(
     b: np.ndarray | None = None,
     make_feasible: bool = True,
     cost: str = "sqeuclidean",
+    guide: np.ndarray | None = None,
 ) -> Support:
     """Union of the kNN graphs P→Q and Q→P, optionally made feasible.
 
@@ -74,15 +75,23 @@ def knn_support(
     make_feasible : bool
         Add the Morton-order north-west-corner edges.
     cost : {"sqeuclidean", "euclidean"}
+    guide : (n, d) float64, optional
+        Positions of P's points to take the neighbours (and the feasibility
+        edges) from, e.g. :func:`~otmorph.transport._coarse_guide.guided_positions`;
+        the costs stay those between ``x`` and ``y``.
     """
     n, m = len(x), len(y)
     if k < 1:
         raise ValueError(f"k: expected ≥ 1, received {k}")
     if cost not in ("sqeuclidean", "euclidean"):
         raise ValueError(f"cost: expected 'sqeuclidean' or 'euclidean', received {cost!r}")
+    if guide is None:
+        guide = x
+    elif guide.shape != x.shape:
+        raise ValueError(f"guide: expected shape {x.shape} like x, received {guide.shape}")
     k_q, k_p = min(k, m), min(k, n)
-    _, to_q = cKDTree(y).query(x, k=k_q, workers=-1)
-    _, to_p = cKDTree(x).query(y, k=k_p, workers=-1)
+    _, to_q = cKDTree(y).query(guide, k=k_q, workers=-1)
+    _, to_p = cKDTree(guide).query(y, k=k_p, workers=-1)
     rows = np.concatenate([np.repeat(np.arange(n), k_q), to_p.reshape(-1)])
     columns = np.concatenate([to_q.reshape(-1), np.repeat(np.arange(m), k_p)])
     keys = _sorted_unique(rows.astype(np.int64) * m + columns)
@@ -91,7 +100,7 @@ def knn_support(
     if make_feasible:
         a = np.full(n, 1.0 / n) if a is None else a
         b = np.full(m, 1.0 / m) if b is None else b
-        extra_rows, extra_columns = _morton_north_west_corner(x, y, a, b)
+        extra_rows, extra_columns = _morton_north_west_corner(guide, y, a, b)
         all_keys = _sorted_unique(np.concatenate([keys, extra_rows * m + extra_columns]))
         added = len(all_keys) - knn_edges
         keys = all_keys
