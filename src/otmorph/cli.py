@@ -23,7 +23,7 @@ from otmorph.stages.logs import run_logged
 from otmorph.synthetic.paints import PAINT_MODELS, PAINT_PRESETS
 from otmorph.synthetic.plants import LABEL_MODES as SYNTHETIC_LABEL_MODES
 from otmorph.synthetic.plants import PLANT_PRESETS
-from otmorph.transport import EXACT_SOLVERS
+from otmorph.transport import EXACT_SOLVERS, GUIDES
 
 
 def _synthetic_scan(arguments):
@@ -302,6 +302,8 @@ def _ot_solve(arguments):
             "tolerance": arguments.tolerance,
             "max_iterations": arguments.max_iterations,
             "prealign": arguments.prealign,
+            "guide": arguments.guide,
+            "coarse_clusters": arguments.coarse_clusters,
         },
         "decay_mode": arguments.decay,
         "threads": arguments.threads,
@@ -538,6 +540,8 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--tolerance", type=float, default=1e-3)
     command.add_argument("--max-iterations", type=int, default=50000)
     command.add_argument("--prealign", choices=PREALIGNMENTS, default="gaussian")
+    command.add_argument("--guide", choices=GUIDES, default="coarse")
+    command.add_argument("--coarse-clusters", type=int, default=1000)
     command.add_argument("--decay", choices=("fall", "fade"), default="fall")
     command.add_argument("--threads", type=int, default=1)
     command.add_argument("--output-arrays", required=True)

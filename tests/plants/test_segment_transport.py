@@ -93,5 +93,9 @@ def test_bad_problems_are_refused(rng):
         )
     with pytest.raises(ValueError, match="solver"):
         TransportSettings(solver="simplex")
+    with pytest.raises(ValueError, match="guide"):
+        TransportSettings(guide="fine")
+    with pytest.raises(ValueError, match="coarse_clusters"):
+        TransportSettings(coarse_clusters=0)
     with pytest.raises(ValueError, match="threads"):
         transport_matches(points_p, points_q, [], TransportSettings(), threads=0)

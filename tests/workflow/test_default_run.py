@@ -396,6 +396,10 @@ def test_point_pairs_start_on_p_and_end_on_q(default_run):
             assert summary["solver"] == (
                 "sinkhorn" if sequence == "shedding" else "network_simplex"
             )
+            for record in summary["matches"]:
+                if record.get("lower_bound") is not None:  # network simplex: certified
+                    assert record["lower_bound"] <= record["cost"] * (1 + 1e-9)
+                    assert 0 <= record["optimality_gap"] < 0.05
 
 
 def test_frames_show_every_scan_at_its_time(default_run):

@@ -218,6 +218,16 @@ properties:
               type: string
               enum: [gaussian, none]
               default: gaussian
+            guide:
+              description: coarse (take the kNN support from the source moved by an exact transport between voxel clusters of both segments, so that mass moving farther than k neighbours keeps its edges; default) or none (the kNN support of the raw points, the thesis').
+              type: string
+              enum: [coarse, none]
+              default: coarse
+            coarse_clusters:
+              description: Voxel clusters per segment, at most, of the coarse transport that guides the support.
+              type: integer
+              minimum: 1
+              default: 1000
         frames_per_time_unit:
           description: Animation frames per unit of scan time (frames are spaced by acquisition time).
           type: number

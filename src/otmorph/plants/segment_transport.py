@@ -18,6 +18,13 @@ stem: only its long feasibility edges can, the exact plan on it cost 128 mm²
 against 0.80 after the map, and Sinkhorn stalled at marginal error 6e-3
 after 50k iterations against 3.5k iterations to 1e-3 (synthetic shedding,
 scans 0 → 1). The pairs keep the original positions.
+
+Coarse guide (``guide="coarse"``, the default; see
+:mod:`otmorph.transport._coarse_guide`): the kNN support is taken from P's
+points moved by a clustered transport, so mass that must travel farther than
+k neighbours still finds its edges; each network-simplex record carries the
+certified ``lower_bound`` and ``optimality_gap`` against the optimum over all
+pairs.
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ import numpy as np
 from otmorph.arrays import product_without_blas
 from otmorph.plants.interpolate import PointPairs
 from otmorph.transport import (
+    GUIDES,
     round_plan,
     sparse_network_simplex,
     sparse_sinkhorn,
@@ -53,6 +61,8 @@ class TransportSettings:
     tolerance: float = 1e-3
     max_iterations: int = 50000
     prealign: str = "gaussian"
+    guide: str = "coarse"
+    coarse_clusters: int = 1000
 
     def __post_init__(self):
         if self.solver not in SOLVERS:
@@ -61,6 +71,10 @@ class TransportSettings:
             raise ValueError(
                 f"prealign: expected one of {PREALIGNMENTS}, received {self.prealign!r}"
             )
+        if self.guide not in GUIDES:
+            raise ValueError(f"guide: expected one of {GUIDES}, received {self.guide!r}")
+        if self.coarse_clusters < 1:
+            raise ValueError(f"coarse_clusters: expected ≥ 1, received {self.coarse_clusters}")
 
 
 @dataclass(frozen=True)
@@ -166,7 +180,9 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
     record = {"match": number, "sizes": [len(source), len(target)], "solver": settings.solver}
     moved = gaussian_prealignment(x, y) if settings.prealign == "gaussian" else x
     if settings.solver == "network_simplex":
-        result = sparse_network_simplex(moved, y, k=settings.k)
+        result = sparse_network_simplex(
+            moved, y, k=settings.k, guide=settings.guide, coarse_clusters=settings.coarse_clusters
+        )
         record.update(result.diagnostics)
         record.update(cost=result.cost, marginal_error=result.marginal_error)
     else:
@@ -179,6 +195,8 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
             max_iter=settings.max_iterations,
             threads=threads,
             warn=False,  # problems run on threads; the stage logs the message
+            guide=settings.guide,
+            coarse_clusters=settings.coarse_clusters,
         )
         record.update(
             cost=result.cost,

@@ -40,8 +40,9 @@ def evaluate_sequence(
     (``transports[i − 1]``, from ``ot_solve`` on that pair) are interpolated
     at t = (t_i − t_{i−1}) / (t_{i+1} − t_{i−1}); the baseline is one
     transport over the whole clouds (no segmentation, thesis Fig. 4.3) with
-    the same solver on the raw kNN support (no Gaussian pre-alignment: that
-    is part of our segment-wise method, not of the thesis' baseline).
+    the same solver on the raw kNN support (no Gaussian pre-alignment, no
+    coarse guide: those are part of our segment-wise method, not of the
+    thesis' baseline).
     Distances are nearest-neighbour distances both ways, in the unit cube
     (the sequence's bounding box scaled so its longest side is 1). With
     ``truths`` (synthetic sequences) both are also compared with the
@@ -66,7 +67,7 @@ def evaluate_sequence(
         for scan in json.loads(Path(align_summary).read_text(encoding="utf-8"))["scans"]
     ]
     transport_settings = TransportSettings(**settings)
-    baseline_settings = dataclasses.replace(transport_settings, prealign="none")
+    baseline_settings = dataclasses.replace(transport_settings, prealign="none", guide="none")
     progress = Progress("leave-one-out reconstructions", count - 2)
     records, picture_rows = [], []
     for index in range(1, count - 1):

@@ -82,6 +82,8 @@ def solve_pair(
         detail = f"(match {number}: {record['sizes'][0]} → {record['sizes'][1]} points"
         if "iterations" in record:
             detail += f", {record['iterations']} iterations, error {record['marginal_error']:.2g}"
+        if record.get("optimality_gap") is not None:
+            detail += f", gap to the optimum ≤ {record['optimality_gap']:.2%} of the cost"
         progress.step(len(finished), detail + f", {record['seconds']:.2f} s)")
         if record.get("warning"):
             logger.warning("match %d: %s", number, record["warning"])
