@@ -152,17 +152,23 @@ def main() -> None:
         )
     lines += [
         "",
-        "| scans | transport pairs | problems | ot_solve s |",
-        "|---|---:|---:|---:|",
+        "| scans | transport pairs | problems | ot_solve s | cost (mm²) | optimum ≥ | widest gap |",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
     indices = range(len(SCANS))
     for source, target in [(i, i + 1) for i in indices[:-1]] + [(i, i + 2) for i in indices[:-2]]:
         name = f"{source:03d}_{target:03d}"
         transport = json.loads((results / f"transport/{name}.json").read_text())
         seconds = _seconds(logs / f"transport/{name}.log")
+        # summed over the problems; the bound is certified per problem (network simplex)
+        solved = [m for m in transport["matches"] if m.get("lower_bound") is not None]
+        cost = sum(m["cost"] for m in solved)
+        bound = sum(m["lower_bound"] for m in solved)
+        gap = max((m["optimality_gap"] for m in solved), default=0.0)
         lines.append(
             f"| day {SCANS[source][1]:g} → {SCANS[target][1]:g} | {transport['pairs']} | "
-            f"{len(transport['matches'])} | {seconds:.2f} |"
+            f"{len(transport['matches'])} | {seconds:.2f} | {cost:.2f} | {bound:.2f} | "
+            f"{gap:.1%} |"
         )
     evaluation = json.loads((results / "evaluation.json").read_text())
     lines += [

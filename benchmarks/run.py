@@ -206,6 +206,8 @@ for _size in (50, 200):
 
 # Point-cloud transport on a noisy helix tube against an independent resampling (the hard
 # case: long thin shapes converge slowest). Cases set FIGURES, shown in the table's last column.
+# The solvers are timed on the thesis' kNN support (guide="none"): the coarse guide, the
+# plant stage's default, is measured on the large pair below, where it matters.
 _HELIX = """
 import numpy as np
 rng = np.random.default_rng(0)
@@ -221,7 +223,7 @@ import warnings
 from otmorph.transport import sparse_sinkhorn
 warnings.simplefilter("ignore")
 # timed
-result = sparse_sinkhorn(x, y, tol=1e-3, max_iter=MAX_ITER)
+result = sparse_sinkhorn(x, y, tol=1e-3, max_iter=MAX_ITER, guide="none")
 FIGURES = {"iterations": result.iterations, "marginal error": f"{result.marginal_error:.1e}",
            "converged": result.converged, "edges": result.diagnostics["support_edges"],
            "cost": f"{result.cost:.6g}"}
@@ -232,7 +234,7 @@ _SPARSE_EXACT = (
     + """
 from otmorph.transport import sparse_network_simplex
 # timed
-result = sparse_network_simplex(x, y)
+result = sparse_network_simplex(x, y, guide="none")
 FIGURES = {"cost": f"{result.cost:.6g}", "marginal error": f"{result.marginal_error:.1e}",
            "edges": result.diagnostics["support_edges"]}
 """
@@ -367,7 +369,8 @@ FIGURES = {"points": [len(c) for c in clouds], "problems": len(problems), "pairs
            "segment s": f"{segment_s:.1f}", "match s": f"{match_s - segment_s:.1f}",
            "ot s": f"{time.perf_counter() - problems_started - match_s:.1f}",
            "largest problem": max(max(r["sizes"]) for r in records),
-           "slowest problem s": f"{max(r['seconds'] for r in records):.1f}"}
+           "slowest problem s": f"{max(r['seconds'] for r in records):.1f}",
+           "widest gap to the optimum": f"{max(r.get('optimality_gap') or 0 for r in records):.2%}"}
 """
 # The pool's schedule on the large pair's problems: largest first (what transport_matches
 # does) against plain match order, alternating, medians of 3 in one process.
@@ -393,11 +396,35 @@ medians = {name: statistics.median(values) for name, values in times.items()}
 FIGURES = {f"{name} s": f"{value:.2f}" for name, value in medians.items()}
 FIGURES["ratio"] = f"{medians['largest first'] / medians['match order']:.3f}"
 """
+# The same problems on the coarse-guided support (the default) and on the raw kNN support
+# (the thesis'), alternating, medians of 3 in one process: seconds, summed transport cost
+# and the summed certified lower bound on the optimum over all pairs.
+_GUIDES = """
+import dataclasses
+import statistics
+# timed
+times, costs, bounds = {"coarse": [], "none": []}, {}, {}
+for _ in range(3):
+    for guide in ("coarse", "none"):
+        settings = dataclasses.replace(TransportSettings(), guide=guide)
+        started = time.perf_counter()
+        _, records = transport_matches(clouds[0], clouds[1], problems, settings, 2)
+        times[guide].append(time.perf_counter() - started)
+        costs[guide] = sum(r["cost"] for r in records if "cost" in r)
+        bounds[guide] = sum(r["lower_bound"] for r in records if "cost" in r)
+FIGURES = {f"{guide} s": f"{statistics.median(times[guide]):.2f}" for guide in times}
+FIGURES.update({f"{guide} cost": f"{costs[guide]:.2f}" for guide in costs})
+FIGURES["optimum ≥"] = f"{max(bounds.values()):.2f}"
+FIGURES["cost ratio none / coarse"] = f"{costs['none'] / costs['coarse']:.3f}"
+"""
 CASES["large pair 77k → 326k: segment + match + ot (network simplex, 2 threads)"] = (
     "PRESET = 'large'\n" + _PAIR_SCANS + "# timed\n" + _PAIR_PROBLEMS + _PAIR_TRANSPORT
 )
 CASES["  its transport only, largest problems first vs match order (medians of 3 inside)"] = (
     "PRESET = 'large'\n" + _PAIR_SCANS + _PAIR_PROBLEMS + _SCHEDULES
+)
+CASES["  its transport only, coarse-guided vs raw kNN support (medians of 3 inside)"] = (
+    "PRESET = 'large'\n" + _PAIR_SCANS + _PAIR_PROBLEMS + _GUIDES
 )
 _MILLION = "million-point pair 1M → 1M: segment + match + ot (network simplex, 2 threads; 1 run)"
 CASES[_MILLION] = (
@@ -405,6 +432,7 @@ CASES[_MILLION] = (
 )
 SINGLE_RUN_CASES = {
     _MILLION,
+    "  its transport only, coarse-guided vs raw kNN support (medians of 3 inside)",
     "  its transport only, largest problems first vs match order (medians of 3 inside)",
 }
 
