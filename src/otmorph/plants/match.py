@@ -35,8 +35,8 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from otmorph.plants.segment import Segmentation
-from otmorph.plants.voxels import cell_keys
 from otmorph.plants.wasserstein import DEFAULT_MAX_POINTS, GroupDistances
+from otmorph.voxels import cell_keys
 
 MATCH_KINDS = ("matched", "growth", "decay")
 # A merge must lower d_w by at least this share, so that noise does not merge.

@@ -36,7 +36,7 @@ from scipy.spatial import cKDTree
 
 from otmorph.arrays import checked_points
 from otmorph.plants.axes import up_index
-from otmorph.plants.voxels import voxel_centroids
+from otmorph.voxels import voxel_centroids
 
 VIRTUAL = -1
 SKELETONS = ("spanning_tree", "level_sets")

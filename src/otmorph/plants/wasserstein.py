@@ -20,7 +20,7 @@ import numpy as np
 import ot
 
 from otmorph.arrays import checked_points
-from otmorph.plants.voxels import cell_keys, voxel_centroids
+from otmorph.voxels import cell_keys, voxel_centroids
 
 DEFAULT_MAX_POINTS = 400
 

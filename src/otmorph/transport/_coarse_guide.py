@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from otmorph.voxels import cell_keys
+
 _COARSE_ITERATIONS = 10**9  # POT's default 1e5 stops early from ~1k clusters
 _GRID_TRIES = 12
 
@@ -115,11 +117,8 @@ def voxel_clusters(
 
 def _cell_labels(points, low, cell):
     """Dense labels 0..c−1 of the occupied cells, in the cells' lexicographic order."""
-    cells = np.floor((points - low) / cell).astype(np.int64)
-    shape = cells.max(axis=0) + 1
-    if np.prod(shape.astype(np.float64)) < 2.0**62:  # one integer key per cell: faster
-        _, labels = np.unique(np.ravel_multi_index(cells.T, shape), return_inverse=True)
-    else:
-        _, labels = np.unique(cells, axis=0, return_inverse=True)
+    # keys with the last axis fastest: cells sort lexicographically (the order the
+    # coarse problem, and so the artifacts' last bits, were recorded with)
+    _, labels = np.unique(cell_keys(points[:, ::-1], cell, low[::-1]), return_inverse=True)
     labels = labels.reshape(-1)
     return labels, int(labels.max()) + 1

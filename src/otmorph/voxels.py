@@ -1,4 +1,4 @@
-"""Voxel grids over point sets: cell keys and cell centroids."""
+"""Voxel grids over point sets: cell keys and cell centroids (plants and transport)."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ def cell_keys(points: np.ndarray, cell: float, origin: np.ndarray | None = None)
 
     Parameters
     ----------
-    points : (n, 3) float64
+    points : (n, d) float64
     cell : float
         Edge length of a cell, in the points' units.
-    origin : (3,) float64, optional
+    origin : (d,) float64, optional
         Corner of the grid; defaults to the points' minimum.
     """
     if not cell > 0:
@@ -21,7 +21,14 @@ def cell_keys(points: np.ndarray, cell: float, origin: np.ndarray | None = None)
     origin = points.min(axis=0) if origin is None else origin
     indices = np.floor((points - origin) / cell).astype(np.int64)
     dims = indices.max(axis=0) + 1
-    return indices[:, 0] + dims[0] * (indices[:, 1] + dims[1] * indices[:, 2])
+    if np.prod(dims.astype(np.float64)) >= 2.0**62:  # more cells than one int64 can number
+        _, ranks = np.unique(indices, axis=0, return_inverse=True)
+        return ranks.reshape(-1)
+    # i_0 + dims_0 (i_1 + dims_1 (i_2 + …)): the first axis varies fastest
+    keys = indices[:, -1]
+    for axis in range(indices.shape[1] - 2, -1, -1):
+        keys = indices[:, axis] + dims[axis] * keys
+    return keys
 
 
 def voxel_centroids(
