@@ -6,6 +6,7 @@ import pytest
 
 from otmorph.transport import (
     guided_positions,
+    knn_support,
     sparse_network_simplex,
     sparse_sinkhorn,
     squared_euclidean_lower_bound,
@@ -82,3 +83,11 @@ def test_voxel_clusters_respect_the_cap_and_keep_the_mass(rng):
     # one place, one cluster
     labels, centres, weights = voxel_clusters(np.ones((50, 3)), np.full(50, 0.02), 10)
     assert (labels == 0).all() and centres.shape == (1, 3) and weights == pytest.approx([1.0])
+
+
+def test_bad_guides_are_refused_by_name(rng):
+    x, y = _grown_stem(rng, 40, 50)
+    with pytest.raises(ValueError, match="guide: expected one of"):
+        sparse_network_simplex(x, y, guide="fine")
+    with pytest.raises(ValueError, match="guide: expected shape"):
+        knn_support(x, y, guide=x[:, :2])
