@@ -17,6 +17,7 @@ from otmorph.errors import OtmorphError
 from otmorph.io.scans import LABEL_MODES
 from otmorph.paints.mixing import MIX_MODES
 from otmorph.plants.axes import UP_AXES
+from otmorph.plants.correspondence import CANDIDATES
 from otmorph.plants.segment import SKELETONS
 from otmorph.plants.segment_transport import PREALIGNMENTS, SOLVERS
 from otmorph.stages.logs import run_logged
@@ -264,7 +265,7 @@ def _align(arguments):
 def _segment(arguments):
     from otmorph.stages.plants import segment_scan
 
-    root = arguments.root if arguments.root in ("lowest", "virtual") else int(arguments.root)
+    root = arguments.root
     return segment_scan, {
         "aligned": arguments.aligned,
         "index": arguments.index,
@@ -328,6 +329,7 @@ def _hierarchy_match(arguments):
             "decay": arguments.decay,
             "wasserstein_points": arguments.wasserstein_points,
             "rescue_factor": arguments.rescue_factor,
+            "candidates": arguments.candidates,
         },
         "output_arrays": arguments.output_arrays,
         "output_summary": arguments.output_summary,
@@ -517,6 +519,13 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--decay", choices=("fall", "fade"), default="fall")
     command.add_argument("--wasserstein-points", type=int, default=400)
     command.add_argument("--rescue-factor", type=float, default=2.0)
+    command.add_argument(
+        "--candidates",
+        nargs="+",
+        choices=CANDIDATES,
+        default=list(CANDIDATES),
+        help="matchings to try; the one whose implied motion costs least is used",
+    )
     command.add_argument(
         "--skeleton",
         choices=SKELETONS,

@@ -144,3 +144,35 @@ def test_real_tomato_scans(name, count):
     assert np.isfinite(scan.points).all()
     extent = scan.points.max(axis=0) - scan.points.min(axis=0)
     assert 10 < extent.max() < 1000  # millimetres: a seedling, not metres or microns
+
+
+def test_part_names_are_file_stems_through_ingest_align_and_segment(tmp_path, rng):
+    from otmorph.io.artifacts import read_npz
+    from otmorph.io.segmentation import segmentation_from_arrays
+    from otmorph.stages.ingest import ingest_scan
+    from otmorph.stages.plants import align_sequence, segment_scan
+
+    scans = []
+    for day, names in enumerate((["R1", "R2", "R3"], ["R1", "R10", "R2", "R3"])):
+        directory = tmp_path / f"day{day}"
+        directory.mkdir()
+        for index, name in enumerate(names):
+            np.savetxt(directory / f"{name}.xyz", [*rng.normal(size=(40, 3)), 0, 0, 3 * index])
+        ingest_scan(directory, "parts", 100, 0, tmp_path / f"s{day}.npz", tmp_path / f"s{day}.json")
+        scans.append(tmp_path / f"s{day}.npz")
+    assert read_npz(scans[1])["label_names"].tolist() == ["R1", "R10", "R2", "R3"]
+    align_sequence(scans, "z", "none", 0, tmp_path / "aligned.npz", tmp_path / "aligned.json")
+    settings = {"contact_distance": 10.0, "root": "R2"}
+    segment_scan(
+        tmp_path / "aligned.npz",
+        1,
+        "parts",
+        "z",
+        settings,
+        tmp_path / "seg.npz",
+        tmp_path / "seg.json",
+        tmp_path / "seg.png",
+    )
+    segmentation = segmentation_from_arrays(read_npz(tmp_path / "seg.npz"))
+    assert segmentation.label_names == ("R1", "R10", "R2", "R3")
+    assert segmentation.label_names[segmentation.root] == "R2"

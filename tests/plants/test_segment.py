@@ -107,7 +107,9 @@ def test_bad_parameters(rng):
         segment_thin_structures(points, k=0)
     with pytest.raises(ValueError, match=r"labels: expected shape \(50,\)"):
         hierarchy_from_labels(points, np.zeros(10))
-    with pytest.raises(ValueError, match="root: label 7 does not occur"):
+    with pytest.raises(
+        ValueError, match="root: expected the name of a label of this scan, received 7"
+    ):
         hierarchy_from_labels(points, np.zeros(50), root=7)
 
 

@@ -148,9 +148,8 @@ properties:
               minimum: 0
               default: null
             root:
-              description: Labelled scans; lowest (segment with the lowest point), virtual (an empty root), or an input label.
+              description: Labelled scans; lowest (segment with the lowest point), virtual (an empty root), or the name of an input label (a part's file stem, e.g. R5, or a label column's value).
               type: [string, integer]
-              pattern: "^(lowest|virtual)$"
               default: lowest
         match:
           description: Segment matching between successive scans (thesis 4.3.3).
@@ -158,6 +157,13 @@ properties:
           additionalProperties: false
           default: {}
           properties:
+            candidates:
+              description: Matchings tried for unlabelled or inconsistently labelled scans; the one whose implied motion (transport plus growth and decay) costs least is used (walk = the thesis' hierarchical walk, assignment = all segments at once with growth and decay at their cost, flow = groups of one global plan's dominant flows).
+              type: array
+              items: {type: string, enum: [walk, assignment, flow]}
+              minItems: 1
+              uniqueItems: true
+              default: [walk, assignment, flow]
             consistent_labels:
               description: Labels mean the same part in every scan (match by label value); otherwise match by shape.
               type: boolean

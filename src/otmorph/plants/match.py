@@ -187,31 +187,40 @@ class _Matcher:
         return order
 
     # ------------------------------------------------------------------- labels
+    def labels(self, side: int) -> list[str]:
+        """Every segment's label name on ``side`` (its value written out where unnamed)."""
+        segmentation = self.segmentations[side]
+        if segmentation.label_names is not None:
+            return list(segmentation.label_names)
+        return [str(int(label)) for label in segmentation.source_labels]
+
     def by_labels(self) -> list[SegmentMatch]:
-        labels = [segmentation.source_labels for segmentation in self.segmentations]
-        index_q = {int(label): s for s, label in enumerate(labels[1])}
-        index_p = {int(label): s for s, label in enumerate(labels[0])}
+        """Equal label names are the same part; a virtual root ("") pairs with nothing."""
+        labels = [self.labels(0), self.labels(1)]
+        index_q = {label: s for s, label in enumerate(labels[1]) if len(self.members[1][s])}
+        index_p = {label: s for s, label in enumerate(labels[0]) if len(self.members[0][s])}
         matches = []
         for s, label in enumerate(labels[0]):
-            if int(label) in index_q:
-                t = index_q[int(label)]
+            if label in index_p and label in index_q:
+                t = index_q[label]
                 matches.append(SegmentMatch("matched", (s,), (t,), self.distance((s,), (t,))))
         for t, label in enumerate(labels[1]):
-            if int(label) not in index_p:
+            if label in index_q and label not in index_p:
                 anchor = self._labelled_ancestor(1, t) or (self.segmentations[0].root,)
                 matches.append(SegmentMatch("growth", (), (t,), None, anchor))
         for s, label in enumerate(labels[0]):
-            if int(label) not in index_q:
+            if label in index_p and label not in index_q:
                 matches.append(SegmentMatch("decay", (s,), (), None, self._labelled_ancestor(0, s)))
         return matches
 
     def _labelled_ancestor(self, side: int, segment: int) -> tuple[int, ...]:
         """The other scan's segment for the nearest ancestor of ``segment`` whose label it has."""
-        own, other = self.segmentations[side], self.segmentations[1 - side]
-        of_label = {int(label): s for s, label in enumerate(other.source_labels)}
+        own = self.segmentations[side]
+        names = self.labels(side)
+        of_label = {label: s for s, label in enumerate(self.labels(1 - side)) if label}
         current = own.parents[segment]
         while current >= 0:
-            label = int(own.source_labels[current])
+            label = names[current]
             if label in of_label:
                 return (of_label[label],)
             current = own.parents[current]

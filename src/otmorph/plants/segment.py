@@ -60,6 +60,10 @@ class Segmentation:
         The input label each segment came from (-1 for geometric or virtual segments).
     details : dict
         Method and figures (parameters, bridged components, …) for the artifact.
+    label_names : tuple of str or None
+        Labelled scans: the name of every segment's input label (a part's file
+        stem, or the label value written out; "" for a virtual root). Names,
+        not numbers, identify parts across scans.
     """
 
     point_segments: np.ndarray
@@ -68,6 +72,7 @@ class Segmentation:
     virtual_root: bool
     source_labels: np.ndarray
     details: dict = field(default_factory=dict)
+    label_names: tuple[str, ...] | None = None
 
     @property
     def count(self) -> int:
@@ -113,6 +118,7 @@ def hierarchy_from_labels(
     up_axis: str = "z",
     distance: float | None = None,
     root: str | int = "lowest",
+    names=None,
 ) -> Segmentation:
     """Build the segment hierarchy of a labelled scan.
 
@@ -125,9 +131,13 @@ def hierarchy_from_labels(
     distance : float, optional
         Contact distance between segments, scan units; default three times
         the median nearest-neighbour spacing.
-    root : "lowest", "virtual" or int
+    root : "lowest", "virtual", str or int
         The segment with the lowest point, an empty virtual root, or the
-        segment of the given input label.
+        segment of the given input label (by name: ``"R5"``, or ``5`` for
+        label 5 of an unnamed label column).
+    names : sequence of str, optional
+        Name of every label value (index = label): a parts directory's file
+        stems. Without it a label's name is its value written out.
     """
     points = checked_points(points, "points", minimum=2)
     labels = np.asarray(labels)
@@ -136,6 +146,17 @@ def hierarchy_from_labels(
     values, point_segments = np.unique(labels, return_inverse=True)
     point_segments = point_segments.astype(np.int64)
     count = len(values)
+    if names is None:
+        segment_names = tuple(_label_name(value) for value in values.tolist())
+    else:
+        names = [str(name) for name in names]
+        outside = [int(v) for v in values.tolist() if not 0 <= int(v) < len(names)]
+        if outside:
+            raise ValueError(
+                f"names: expected a name for every label value, received {len(names)} names "
+                f"for labels {outside}"
+            )
+        segment_names = tuple(names[int(value)] for value in values.tolist())
     if distance is None:
         distance = 3.0 * median_spacing(points)
     if distance < 0:
@@ -148,14 +169,23 @@ def hierarchy_from_labels(
         segments = np.concatenate([point_segments])
         details["unreached_segments"] = 0
         return Segmentation(
-            segments, parents, count, True, np.append(values.astype(np.int64), VIRTUAL), details
+            segments,
+            parents,
+            count,
+            True,
+            np.append(values.astype(np.int64), VIRTUAL),
+            details,
+            (*segment_names, ""),
         )
     if root == "lowest":
         root_segment = int(point_segments[np.argmin(points[:, up_index(up_axis)])])
     else:
-        matches = np.flatnonzero(values == root)
-        if len(matches) == 0:
-            raise ValueError(f"root: label {root!r} does not occur; labels are {values.tolist()}")
+        matches = [s for s, name in enumerate(segment_names) if name == str(root)]
+        if not matches:
+            raise ValueError(
+                f"root: expected the name of a label of this scan, received {root!r}; "
+                f"labels are {list(segment_names)}"
+            )
         root_segment = int(matches[0])
     parents = np.full(count, -2, dtype=np.int64)
     parents[root_segment] = -1
@@ -184,8 +214,19 @@ def hierarchy_from_labels(
         unreached += 1
     details["unreached_segments"] = unreached
     return Segmentation(
-        point_segments, parents, root_segment, False, values.astype(np.int64), details
+        point_segments,
+        parents,
+        root_segment,
+        False,
+        values.astype(np.int64),
+        details,
+        segment_names,
     )
+
+
+def _label_name(value) -> str:
+    """A label value written out: 5 and 5.0 are both "5"."""
+    return str(int(value)) if float(value).is_integer() else str(value)
 
 
 def segment_thin_structures(

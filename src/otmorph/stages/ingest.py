@@ -28,7 +28,8 @@ def ingest_scan(
     Writes
     ------
     output_arrays : ``.npz``
-        ``points`` (n, 3) float64; ``labels`` (n,) int64 when labelled;
+        ``points`` (n, 3) float64; ``labels`` (n,) int64 when labelled, with
+        ``label_names`` (L,) str (index = label) for a parts directory;
         ``colors`` (n, 3) float32 when the file has colours.
     output_summary : ``.json``
         Source path (as given), point count, label mode, label count and
@@ -38,6 +39,9 @@ def ingest_scan(
     arrays = {"points": scan.points}
     if scan.labels is not None:
         arrays["labels"] = scan.labels
+        if scan.label_names:
+            # a part's name is its file stem: the same part on every date has the same name
+            arrays["label_names"] = np.array(scan.label_names, dtype=str)
     if scan.colors is not None:
         arrays["colors"] = scan.colors
     summary = {
