@@ -69,3 +69,50 @@ def decay_target(
     if mode == "fall":
         target[:, up_index(up_axis)] = floor
     return target
+
+
+def virtual_segments(
+    points_p: np.ndarray,
+    segmentation_p,
+    points_q: np.ndarray,
+    segmentation_q,
+    matches,
+    growth_points: int,
+    up_axis: str = "z",
+    decay: str = "fall",
+) -> dict[str, np.ndarray]:
+    """The virtual sources of growth and targets of decay of every match of a scan pair.
+
+    Parameters
+    ----------
+    points_p, points_q : (n, 3), (m, 3) float64
+    segmentation_p, segmentation_q : Segmentation
+    matches : list of SegmentMatch
+    growth_points : int
+        l.
+    up_axis : {"x", "y", "z"}
+    decay : {"fall", "fade"}
+
+    Returns
+    -------
+    dict
+        Per growth match ``m``: ``growth_MMM_source`` (indices into P of the
+        duplicated points); per decay match: ``decay_MMM_source`` (indices
+        into P) and ``decay_MMM_target`` (their end positions).
+    """
+    floor = float(points_q[:, up_index(up_axis)].min())
+    virtual: dict[str, np.ndarray] = {}
+    for number, match in enumerate(matches):
+        if match.kind == "growth":
+            anchor = segmentation_p.group_members(match.anchor)
+            grown = points_q[segmentation_q.group_members(match.target)]
+            virtual[f"growth_{number:03d}_source"] = growth_source(
+                points_p, anchor, grown, growth_points
+            )
+        elif match.kind == "decay":
+            source = segmentation_p.group_members(match.source)
+            virtual[f"decay_{number:03d}_source"] = source
+            virtual[f"decay_{number:03d}_target"] = decay_target(
+                points_p[source], floor, up_axis, decay
+            )
+    return virtual

@@ -13,10 +13,10 @@ from otmorph.io.artifacts import read_npz, write_json, write_npz
 from otmorph.io.images import write_png
 from otmorph.io.segmentation import segmentation_arrays, segmentation_from_arrays
 from otmorph.plants.align import align_pair, apply_transform
-from otmorph.plants.axes import up_index
-from otmorph.plants.match import MATCH_KINDS, match_segments
+from otmorph.plants.correspondence import correspond
+from otmorph.plants.match import MATCH_KINDS
 from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
-from otmorph.plants.virtual import decay_target, growth_source
+from otmorph.plants.virtual import virtual_segments
 from otmorph.render.segmentation_figure import segmentation_figure
 from otmorph.stages.logs import Progress, stage_logger
 
@@ -74,6 +74,8 @@ def align_sequence(
         arrays[f"points_{index:03d}"] = points
         if "labels" in scan:
             arrays[f"labels_{index:03d}"] = scan["labels"]
+        if "label_names" in scan:
+            arrays[f"label_names_{index:03d}"] = scan["label_names"]
         scans.append(record)
         previous = points
         progress.step(index + 1, f"(fitness {record['fitness']}, rmse {record['rmse']})")
@@ -129,6 +131,7 @@ def segment_scan(
             up_axis,
             distance=settings["contact_distance"],
             root=settings["root"],
+            names=arrays.get(f"label_names_{index:03d}"),
         )
     sizes = segmentation.sizes()
     empty = [
@@ -158,7 +161,7 @@ def segment_scan(
                     "origin": (
                         "virtual root"
                         if segmentation.virtual_root and segment == segmentation.root
-                        else f"label {int(segmentation.source_labels[segment])}"
+                        else f"label {segmentation.label_names[segment]}"
                         if segmentation.source_labels[segment] >= 0
                         else "geometry"
                     ),
@@ -209,19 +212,52 @@ def match_pair(
     segmentation_p = segmentation_from_arrays(arrays_p)
     segmentation_q = segmentation_from_arrays(arrays_q)
     consistent = labels != "none" and settings["consistent_labels"]
-    matches = match_segments(
+    correspondence = correspond(
         points_p,
         segmentation_p,
         points_q,
         segmentation_q,
         by="labels" if consistent else "shape",
+        candidates=tuple(settings["candidates"]),
+        growth_points=settings["growth_points"],
         wasserstein_points=settings["wasserstein_points"],
-        merge=labels == "none",
-        rescue_factor=settings["rescue_factor"] if labels == "none" else 0.0,
-        open_junctions=labels == "none" and skeleton == "level_sets",
+        walk_options={
+            "merge": labels == "none",
+            "rescue_factor": settings["rescue_factor"] if labels == "none" else 0.0,
+            "open_junctions": labels == "none" and skeleton == "level_sets",
+        },
     )
-    floor = float(points_q[:, up_index(up_axis)].min())
-    virtual: dict[str, np.ndarray] = {}
+    matches = correspondence.matches
+    logger = stage_logger()
+    report = correspondence.report()
+    logger.info(
+        "pair %d→%d: candidates %s; chosen %s, its cost %.4g is %.2f× one global transport's",
+        pair[0],
+        pair[1],
+        {name: round(score["cost"], 6) for name, score in report["candidates"].items()},
+        correspondence.chosen,
+        report["candidates"].get(correspondence.chosen, {}).get("cost", float("nan")),
+        correspondence.ratio,
+    )
+    if correspondence.fallback:
+        logger.warning(
+            "pair %d→%d: every segment-wise matching costs more than %.1f× one global "
+            "transport (best %.2f×); falling back to one transport over the whole clouds",
+            pair[0],
+            pair[1],
+            report["fallback_ratio"],
+            correspondence.ratio,
+        )
+    virtual = virtual_segments(
+        points_p,
+        segmentation_p,
+        points_q,
+        segmentation_q,
+        matches,
+        settings["growth_points"],
+        up_axis,
+        settings["decay"],
+    )
     records = []
     for number, match in enumerate(matches):
         record = {
@@ -232,24 +268,15 @@ def match_pair(
             "anchor_segments": list(match.anchor),
         }
         if match.kind == "growth":
-            anchor = segmentation_p.group_members(match.anchor)
-            grown = points_q[segmentation_q.group_members(match.target)]
-            source = growth_source(points_p, anchor, grown, settings["growth_points"])
-            virtual[f"growth_{number:03d}_source"] = source
             record["virtual"] = {
                 "side": "source",
-                "points": len(source),
+                "points": len(virtual[f"growth_{number:03d}_source"]),
                 "from": "nearest points of the anchor segments in P",
             }
         elif match.kind == "decay":
-            source = segmentation_p.group_members(match.source)
-            virtual[f"decay_{number:03d}_source"] = source
-            virtual[f"decay_{number:03d}_target"] = decay_target(
-                points_p[source], floor, up_axis, settings["decay"]
-            )
             record["virtual"] = {
                 "side": "target",
-                "points": len(source),
+                "points": len(virtual[f"decay_{number:03d}_source"]),
                 "from": f"lost points, {settings['decay']}",
             }
         records.append(record)
@@ -261,10 +288,9 @@ def match_pair(
             "pair": [int(pair[0]), int(pair[1])],
             "by": "labels" if consistent else "shape",
             "counts": counts,
+            "correspondence": report,
             "matches": records,
             "segments": [segmentation_p.count, segmentation_q.count],
         },
     )
-    stage_logger().info(
-        "pair %d→%d: %s in %.2f s", pair[0], pair[1], counts, time.perf_counter() - started
-    )
+    logger.info("pair %d→%d: %s in %.2f s", pair[0], pair[1], counts, time.perf_counter() - started)

@@ -1,0 +1,200 @@
+"""Candidate matchings chosen by the motion they imply; the failure modes of the walk alone."""
+
+import numpy as np
+import pytest
+
+import otmorph.plants.correspondence as correspondence_module
+from otmorph.io.segmentation import segmentation_arrays, segmentation_from_arrays
+from otmorph.plants.correspondence import MatchingCost, correspond
+from otmorph.plants.evaluate import nearest_distances
+from otmorph.plants.interpolate import interpolate
+from otmorph.plants.match import match_segments
+from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
+from otmorph.plants.segment_transport import TransportSettings, transport_matches
+from otmorph.plants.virtual import virtual_segments
+from otmorph.stages.transport import match_problems
+from tests.plants.organ_cases import (
+    drooping_below_base,
+    labelled_pair,
+    pair_names,
+    touching_then_apart,
+)
+from tests.plants.wide_leaves import seedling, two_wide_leaves
+
+LABELLED = {"merge": False, "rescue_factor": 0.0}
+
+
+def _complete(matches, segmentation_p, segmentation_q):
+    sources = sorted(s for m in matches if m.kind in ("matched", "decay") for s in m.source)
+    targets = sorted(t for m in matches if m.kind in ("matched", "growth") for t in m.target)
+    return sources == list(range(segmentation_p.count)) and targets == list(
+        range(segmentation_q.count)
+    )
+
+
+def _all_pairs_true(names):
+    return all(p == q for p, q in names["matched"]) and not names["growth"] and not names["decay"]
+
+
+def test_a_drooping_old_leaf_that_became_the_lowest_part_does_not_wreck_the_matching():
+    (points_p, segmentation_p), (points_q, segmentation_q) = labelled_pair(drooping_below_base(), 3)
+    # the failure: the roots (lowest parts) differ, and the walk pairs them
+    assert segmentation_p.label_names[segmentation_p.root] == "base"
+    assert segmentation_q.label_names[segmentation_q.root] == "old"
+    walk = match_segments(points_p, segmentation_p, points_q, segmentation_q, merge=False)
+    assert not _all_pairs_true(pair_names(walk, segmentation_p, segmentation_q))
+    result = correspond(points_p, segmentation_p, points_q, segmentation_q, walk_options=LABELLED)
+    assert result.chosen == "assignment"
+    assert result.scores["assignment"]["cost"] < result.scores["walk"]["cost"]
+    assert _all_pairs_true(pair_names(result.matches, segmentation_p, segmentation_q))
+    assert _complete(result.matches, segmentation_p, segmentation_q)
+
+
+def test_a_leaf_that_touched_another_is_paired_with_itself_when_it_hangs_elsewhere():
+    (points_p, segmentation_p), (points_q, segmentation_q) = labelled_pair(touching_then_apart(), 3)
+    names_p, names_q = segmentation_p.label_names, segmentation_q.label_names
+    c_p, c_q = names_p.index("C"), names_q.index("C")
+    # the failure: C hangs from A on the first date, from the stem on the second
+    assert names_p[segmentation_p.parents[c_p]] == "A"
+    assert names_q[segmentation_q.parents[c_q]] == "stem"
+    walk = match_segments(points_p, segmentation_p, points_q, segmentation_q, merge=False)
+    walk_names = pair_names(walk, segmentation_p, segmentation_q)
+    assert (["C"], []) in walk_names["decay"] and ([], ["C"]) in walk_names["growth"]
+    result = correspond(points_p, segmentation_p, points_q, segmentation_q, walk_options=LABELLED)
+    assert _all_pairs_true(pair_names(result.matches, segmentation_p, segmentation_q))
+
+
+def test_parts_named_alike_are_matched_by_name_whatever_their_numbers():
+    # sorted file names put R10 between R1 and R2: every later part gets another number
+    rng = np.random.default_rng(4)
+    names_p = ["R0", "R1", "R2", "R3"]
+    names_q = sorted(["R0", "R1", "R10", "R2", "R3"])
+    centres = {name: np.array([3.0 * i, 0.0, i]) for i, name in enumerate(["R0", "R1", "R2", "R3"])}
+    centres["R10"] = np.array([1.5, 3.0, 5.0])
+
+    def scan(names):
+        points = np.concatenate([centres[n] + rng.normal(0, 0.3, (60, 3)) for n in names])
+        codes = np.repeat(np.arange(len(names)), 60)
+        return points, hierarchy_from_labels(points, codes, names=names, root="R2")
+
+    (points_p, segmentation_p), (points_q, segmentation_q) = scan(names_p), scan(names_q)
+    assert segmentation_p.label_names[segmentation_p.root] == "R2"
+    assert segmentation_q.label_names[segmentation_q.root] == "R2"
+    # names survive the artifact
+    again = segmentation_from_arrays(segmentation_arrays(segmentation_q))
+    assert again.label_names == segmentation_q.label_names
+    result = correspond(
+        points_p, segmentation_p, points_q, segmentation_q, by="labels", walk_options=LABELLED
+    )
+    names = pair_names(result.matches, segmentation_p, segmentation_q)
+    assert sorted(names["matched"]) == [([n], [n]) for n in names_p]
+    assert names["growth"] == [([], ["R10"])]
+    assert result.chosen == "labels"
+    # numbers alone (the old behaviour: the index in sorted file names) pair R2 with R10
+    numbered = match_segments(
+        points_p,
+        hierarchy_from_labels(points_p, segmentation_p.point_segments),
+        points_q,
+        hierarchy_from_labels(points_q, segmentation_q.point_segments),
+        by="labels",
+        merge=False,
+    )
+    pairs = {m.source: m.target for m in numbered if m.kind == "matched"}
+    assert names_p[2] == "R2" and names_q[pairs[(2,)][0]] == "R10"
+
+
+def test_a_root_label_that_no_part_has_is_refused_by_name():
+    points = np.random.default_rng(0).normal(size=(40, 3))
+    with pytest.raises(ValueError, match=r"root: expected the name of a label.*'R9'"):
+        hierarchy_from_labels(points, np.repeat([0, 1], 20), names=["R1", "R2"], root="R9")
+    with pytest.raises(ValueError, match="names: expected a name for every label value"):
+        hierarchy_from_labels(points, np.repeat([0, 3], 20), names=["R1", "R2"])
+
+
+def _reconstruction(points_p, segmentation_p, points_q, segmentation_q, matches, t):
+    virtual = virtual_segments(
+        points_p, segmentation_p, points_q, segmentation_q, matches, 30, "z", "fall"
+    )
+    summary = {
+        "matches": [
+            {"kind": m.kind, "source_segments": list(m.source), "target_segments": list(m.target)}
+            for m in matches
+        ]
+    }
+    problems = match_problems(
+        segmentation_arrays(segmentation_p),
+        segmentation_arrays(segmentation_q),
+        summary,
+        virtual,
+        "fall",
+    )
+    pairs, _ = transport_matches(points_p, points_q, problems, TransportSettings())
+    return interpolate(pairs, t)
+
+
+def test_wide_leaves_cut_into_strips_are_reconstructed_better_than_by_the_walk():
+    # two wide blades that turn by 0.5 rad and grow by half while the plant is scanned
+    points_p, _ = seedling(1, two_wide_leaves(turn=0.0, grown=1.0))
+    points_q, _ = seedling(2, two_wide_leaves(turn=0.5, grown=1.5))
+    truth, _ = seedling(3, two_wide_leaves(turn=0.25, grown=1.25))
+    segmentations = [
+        segment_thin_structures(p, voxel_fraction=0.02, min_segment_fraction=0.01)
+        for p in (points_p, points_q)
+    ]
+    assert min(s.count for s in segmentations) > 3  # the blades are cut into strips
+    walk = match_segments(points_p, segmentations[0], points_q, segmentations[1])
+    result = correspond(points_p, segmentations[0], points_q, segmentations[1])
+    assert result.chosen != "walk"
+    errors = {}
+    for name, matches in (("walk", walk), ("chosen", result.matches)):
+        middle = _reconstruction(
+            points_p, segmentations[0], points_q, segmentations[1], matches, 0.5
+        )
+        errors[name] = (
+            nearest_distances(middle, truth).mean(),
+            nearest_distances(truth, middle).mean(),
+        )
+    assert errors["chosen"][0] < errors["walk"][0]
+    assert errors["chosen"][1] < errors["walk"][1]
+
+
+def test_the_criterion_of_a_scan_against_itself_is_zero_and_growth_costs_more_than_staying():
+    (points, segmentation), _ = labelled_pair(drooping_below_base(), 5)
+    scorer = MatchingCost(points, segmentation, points, segmentation)
+    identity = [
+        match
+        for match in correspond(
+            points, segmentation, points, segmentation, walk_options=LABELLED
+        ).matches
+    ]
+    score = scorer.score(identity)
+    assert score["transport"] == pytest.approx(0.0, abs=1e-12)
+    assert score["growth"] == score["decay"] == 0.0
+    # growing a part from the other scan's nearest points costs more than keeping it
+    assert scorer.virtual(1, (0,))[0] > scorer.matched_cost((0,), (0,))
+    masses = [scorer.mass(0, (s,)) for s in range(segmentation.count)]
+    assert sum(masses) == pytest.approx(1.0, rel=0.05)  # cells of one grid, shared borders
+
+
+def test_a_pair_far_costlier_than_one_global_transport_falls_back_to_it(monkeypatch):
+    (points_p, segmentation_p), (points_q, segmentation_q) = labelled_pair(drooping_below_base(), 3)
+    monkeypatch.setattr(correspondence_module, "GLOBAL_FALLBACK_RATIO", 1e-6)
+    result = correspond(points_p, segmentation_p, points_q, segmentation_q, walk_options=LABELLED)
+    assert result.fallback and result.chosen == "global"
+    assert len(result.matches) == 1
+    assert result.matches[0].source == tuple(range(segmentation_p.count))
+    assert result.matches[0].target == tuple(range(segmentation_q.count))
+    report = result.report()
+    assert report["fell_back_to_global"] and report["ratio_to_global"] == result.ratio > 1e-6
+
+
+def test_bad_arguments_are_refused_by_name():
+    (points_p, segmentation_p), (points_q, segmentation_q) = labelled_pair(drooping_below_base(), 3)
+    with pytest.raises(ValueError, match="by: expected"):
+        correspond(points_p, segmentation_p, points_q, segmentation_q, by="size")
+    with pytest.raises(ValueError, match="candidates: expected"):
+        correspond(points_p, segmentation_p, points_q, segmentation_q, candidates=("guess",))
+    with pytest.raises(ValueError, match="growth_points: expected"):
+        correspond(points_p, segmentation_p, points_q, segmentation_q, growth_points=0)
+    with pytest.raises(ValueError, match="points_q: expected"):
+        MatchingCost(points_p, segmentation_p, points_q[:-1], segmentation_q)
