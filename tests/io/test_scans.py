@@ -157,7 +157,9 @@ def test_part_names_are_file_stems_through_ingest_align_and_segment(tmp_path, rn
         directory = tmp_path / f"day{day}"
         directory.mkdir()
         for index, name in enumerate(names):
-            np.savetxt(directory / f"{name}.xyz", [*rng.normal(size=(40, 3)), 0, 0, 3 * index])
+            np.savetxt(
+                directory / f"{name}.xyz", rng.normal(size=(40, 3)) + np.array([0, 0, 3.0 * index])
+            )
         ingest_scan(directory, "parts", 100, 0, tmp_path / f"s{day}.npz", tmp_path / f"s{day}.json")
         scans.append(tmp_path / f"s{day}.npz")
     assert read_npz(scans[1])["label_names"].tolist() == ["R1", "R10", "R2", "R3"]

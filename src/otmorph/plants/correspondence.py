@@ -202,6 +202,46 @@ def correspond(
     return Correspondence(found[chosen], chosen, scores, global_cost, float(ratio), False)
 
 
+def correspond_with_settings(
+    points_p: np.ndarray,
+    segmentation_p: Segmentation,
+    points_q: np.ndarray,
+    segmentation_q: Segmentation,
+    labels: str,
+    skeleton: str,
+    settings: dict,
+) -> Correspondence:
+    """:func:`correspond` as a sequence's config asks.
+
+    Parameters
+    ----------
+    labels : {"none", "column", "parts"}
+        The sequence's label mode: labelled parts are whole organs (no merges,
+        no rescue); with ``consistent_labels`` they match by name.
+    skeleton : {"spanning_tree", "level_sets"}
+        The unlabelled segmentation's skeleton (level sets: the walk opens junctions).
+    settings : dict
+        The ``match`` section: consistent_labels, candidates, growth_points,
+        wasserstein_points, rescue_factor.
+    """
+    unlabelled = labels == "none"
+    return correspond(
+        points_p,
+        segmentation_p,
+        points_q,
+        segmentation_q,
+        by="labels" if not unlabelled and settings["consistent_labels"] else "shape",
+        candidates=tuple(settings["candidates"]),
+        growth_points=settings["growth_points"],
+        wasserstein_points=settings["wasserstein_points"],
+        walk_options={
+            "merge": unlabelled,
+            "rescue_factor": settings["rescue_factor"] if unlabelled else 0.0,
+            "open_junctions": unlabelled and skeleton == "level_sets",
+        },
+    )
+
+
 class MatchingCost:
     """The criterion for matchings of one scan pair, with the W2 it needs cached.
 
@@ -405,6 +445,10 @@ class MatchingCost:
         left_q = [t for t in targets if t not in paired[1]]
         if join:
             groups, left_p, left_q = self._join_leftovers(groups, left_p, left_q)
+        return self._as_matches(groups, left_p, left_q)
+
+    def _as_matches(self, groups, left_p, left_q) -> list[SegmentMatch]:
+        """Matched groups (by their first P segment), then growth, then decay, each sorted."""
         matches = [
             SegmentMatch(
                 "matched",
@@ -412,12 +456,14 @@ class MatchingCost:
                 tuple(sorted(group_q)),
                 float(np.sqrt(self.w2_squared(group_p, group_q))),
             )
-            for group_p, group_q in sorted(groups, key=lambda g: min(g[0]))
+            for group_p, group_q in sorted(groups, key=lambda group: min(group[0]))
         ]
         matches += [
-            SegmentMatch("growth", (), (t,), None, self.virtual(1, (t,))[1]) for t in left_q
+            SegmentMatch("growth", (), (t,), None, self.virtual(1, (t,))[1]) for t in sorted(left_q)
         ]
-        matches += [SegmentMatch("decay", (s,), (), None, self.virtual(0, (s,))[1]) for s in left_p]
+        matches += [
+            SegmentMatch("decay", (s,), (), None, self.virtual(0, (s,))[1]) for s in sorted(left_p)
+        ]
         return matches
 
     def _join_leftovers(self, groups, left_p, left_q):
@@ -536,19 +582,4 @@ class MatchingCost:
                         break
                 if changed:
                     break
-        matches = [
-            SegmentMatch(
-                "matched",
-                tuple(sorted(gp)),
-                tuple(sorted(gq)),
-                float(np.sqrt(self.w2_squared(gp, gq))),
-            )
-            for gp, gq in sorted(groups, key=lambda g: min(g[0]))
-        ]
-        matches += [
-            SegmentMatch("growth", (), (t,), None, self.virtual(1, (t,))[1]) for t in sorted(left_q)
-        ]
-        matches += [
-            SegmentMatch("decay", (s,), (), None, self.virtual(0, (s,))[1]) for s in sorted(left_p)
-        ]
-        return matches
+        return self._as_matches(groups, left_p, left_q)

@@ -517,3 +517,48 @@ def _connected_knn_graph(points: np.ndarray, k: int) -> tuple[csr_matrix, int]:
 def _gap(first: cKDTree, second: cKDTree) -> float:
     distances, _ = second.query(first.data)
     return float(distances.min())
+
+
+def segment_with_settings(
+    points: np.ndarray,
+    up_axis: str,
+    settings: dict,
+    labels: np.ndarray | None = None,
+    names=None,
+) -> Segmentation:
+    """Segment a scan as a sequence's ``segment`` config asks.
+
+    Unlabelled scans (``labels`` None) go through :func:`segment_thin_structures`,
+    labelled ones through :func:`hierarchy_from_labels` (with ``names``).
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+    up_axis : {"x", "y", "z"}
+    settings : dict
+        k, bifurcation_length, bifurcation_unit, voxel_fraction,
+        min_segment_fraction, skeleton, level_width (unlabelled);
+        contact_distance, root (labelled).
+    labels : (n,) int, optional
+    names : sequence of str, optional
+    """
+    if labels is None:
+        return segment_thin_structures(
+            points,
+            up_axis,
+            k=settings["k"],
+            bifurcation_length=settings["bifurcation_length"],
+            bifurcation_unit=settings["bifurcation_unit"],
+            voxel_fraction=settings["voxel_fraction"],
+            min_segment_fraction=settings["min_segment_fraction"],
+            skeleton=settings["skeleton"],
+            level_width=settings["level_width"],
+        )
+    return hierarchy_from_labels(
+        points,
+        labels,
+        up_axis,
+        distance=settings["contact_distance"],
+        root=settings["root"],
+        names=names,
+    )

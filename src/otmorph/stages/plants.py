@@ -13,9 +13,9 @@ from otmorph.io.artifacts import read_npz, write_json, write_npz
 from otmorph.io.images import write_png
 from otmorph.io.segmentation import segmentation_arrays, segmentation_from_arrays
 from otmorph.plants.align import align_pair, apply_transform
-from otmorph.plants.correspondence import correspond
+from otmorph.plants.correspondence import correspond_with_settings
 from otmorph.plants.match import MATCH_KINDS
-from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
+from otmorph.plants.segment import segment_with_settings
 from otmorph.plants.virtual import virtual_segments
 from otmorph.render.segmentation_figure import segmentation_figure
 from otmorph.stages.logs import Progress, stage_logger
@@ -112,27 +112,13 @@ def segment_scan(
     started = time.perf_counter()
     arrays = read_npz(aligned)
     points = arrays[f"points_{index:03d}"]
-    if labels == "none":
-        segmentation = segment_thin_structures(
-            points,
-            up_axis,
-            k=settings["k"],
-            bifurcation_length=settings["bifurcation_length"],
-            bifurcation_unit=settings["bifurcation_unit"],
-            voxel_fraction=settings["voxel_fraction"],
-            min_segment_fraction=settings["min_segment_fraction"],
-            skeleton=settings["skeleton"],
-            level_width=settings["level_width"],
-        )
-    else:
-        segmentation = hierarchy_from_labels(
-            points,
-            arrays[f"labels_{index:03d}"],
-            up_axis,
-            distance=settings["contact_distance"],
-            root=settings["root"],
-            names=arrays.get(f"label_names_{index:03d}"),
-        )
+    segmentation = segment_with_settings(
+        points,
+        up_axis,
+        settings,
+        None if labels == "none" else arrays[f"labels_{index:03d}"],
+        arrays.get(f"label_names_{index:03d}"),
+    )
     sizes = segmentation.sizes()
     empty = [
         int(s)
@@ -211,21 +197,8 @@ def match_pair(
     points_p, points_q = arrays_p["points"], arrays_q["points"]
     segmentation_p = segmentation_from_arrays(arrays_p)
     segmentation_q = segmentation_from_arrays(arrays_q)
-    consistent = labels != "none" and settings["consistent_labels"]
-    correspondence = correspond(
-        points_p,
-        segmentation_p,
-        points_q,
-        segmentation_q,
-        by="labels" if consistent else "shape",
-        candidates=tuple(settings["candidates"]),
-        growth_points=settings["growth_points"],
-        wasserstein_points=settings["wasserstein_points"],
-        walk_options={
-            "merge": labels == "none",
-            "rescue_factor": settings["rescue_factor"] if labels == "none" else 0.0,
-            "open_junctions": labels == "none" and skeleton == "level_sets",
-        },
+    correspondence = correspond_with_settings(
+        points_p, segmentation_p, points_q, segmentation_q, labels, skeleton, settings
     )
     matches = correspondence.matches
     logger = stage_logger()
@@ -286,7 +259,7 @@ def match_pair(
         output_summary,
         {
             "pair": [int(pair[0]), int(pair[1])],
-            "by": "labels" if consistent else "shape",
+            "by": "labels" if correspondence.chosen == "labels" else "shape",
             "counts": counts,
             "correspondence": report,
             "matches": records,
