@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.otmorph-installed
 CORES ?= 2
 
-.PHONY: run test setup system-libraries lint goldens benchmark clean
+.PHONY: run test setup system-libraries lint goldens benchmark correspondence clean
 
 run: setup
 	$(BIN)/snakemake --cores $(CORES)
@@ -42,6 +42,10 @@ goldens: setup
 
 benchmark: setup
 	$(BIN)/python benchmarks/run.py
+
+# Leave-one-out correspondence suite: segment-wise against one global OT, holding, true organs.
+correspondence: setup
+	$(BIN)/python benchmarks/correspondence.py
 
 clean:
 	rm -rf results resources .snakemake

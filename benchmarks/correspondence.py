@@ -1,0 +1,465 @@
+"""Leave-one-out suite for plant correspondence: segment-wise against the baselines.
+
+Usage::
+
+    .venv/bin/python benchmarks/correspondence.py [--only NAME] [--skip-tomato]
+
+For every case a scan between two others is held out and reconstructed at its
+time from its neighbours, and compared with the truth (the generator's
+noise-free surface where it is known, else the held-out scan): mean
+nearest-neighbour distance reconstruction → truth / truth → reconstruction,
+in units of the case's bounding box (longest side 1). Methods:
+
+* ``otmorph``: the segment-wise method with the workflow's defaults
+  (segment, match with the candidate choice, transport), as a user runs it;
+* ``global OT``: one exact transport (POT ``ot.emd``) between 6,000-point
+  subsamples of the whole clouds, interpolated the same way;
+* ``hold``: the nearer input scan, unchanged;
+* ``true``: the same segment-wise transport given the true organs and their
+  correspondence (synthetic cases).
+
+Writes ``benchmarks/output/correspondence.md`` (the table) and ``.json``.
+Cases are built here, apart from the test fixtures: the organ plants of
+:mod:`otmorph.synthetic.organs` (rosette, drooping, touching, parts with one
+new part), the ci sequences of the default config, and tomato4d days 1 and 3
+where ``../shared/data/tomato4d`` is present.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import ot
+
+from otmorph.config import validate_config
+from otmorph.io.scans import load_scan
+from otmorph.io.segmentation import segmentation_arrays
+from otmorph.plants.correspondence import correspond_with_settings
+from otmorph.plants.evaluate import nearest_distances
+from otmorph.plants.interpolate import PointPairs, interpolate
+from otmorph.plants.segment import segment_with_settings
+from otmorph.plants.segment_transport import TransportSettings, transport_matches
+from otmorph.plants.virtual import virtual_segments
+from otmorph.stages.transport import match_problems
+from otmorph.synthetic.organs import Organ, organ_scan, organ_truth
+from otmorph.synthetic.plants import PlantModel, synthetic_scan
+
+ROOT = Path(__file__).resolve().parents[1]
+OUTPUT = ROOT / "benchmarks" / "output"
+GLOBAL_POINTS = 6000
+SEGMENT: dict = {}  # segment settings over the defaults (--segment key=value)
+
+
+@dataclass
+class Case:
+    name: str
+    points: list  # P, Q
+    times: tuple  # t_P, t_held, t_Q
+    truth: np.ndarray
+    names: list | None = None  # organ names of P and Q points (true correspondence)
+    labels: str = "none"  # how otmorph is run: none | parts
+    config: dict = field(default_factory=dict)
+
+
+# ------------------------------------------------------------------ generators
+def _rosette(seed: int) -> list[Organ]:
+    """A short stem with wide leaves that rise and turn while growing, one budding."""
+    rng = np.random.default_rng([seed, 11])
+    organs = [Organ("stem", "stem", length=(2.0, 3.0), width=0.35, elevation=(1.57, 1.57))]
+    count = 5
+    for index in range(count):
+        azimuth = 2 * np.pi * index / count + rng.normal(0, 0.1)
+        turn = rng.uniform(0.25, 0.45) * rng.choice([-1, 1])
+        organs.append(
+            Organ(
+                f"leaf{index}",
+                "leaf",
+                parent="stem",
+                attach=0.6 + 0.4 * index / count,
+                length=(rng.uniform(5, 7), rng.uniform(8, 10)),
+                width=0.42,
+                elevation=(rng.uniform(0.05, 0.2), rng.uniform(0.55, 0.8)),
+                azimuth=(azimuth, azimuth + turn),
+                curvature=0.25,
+            )
+        )
+    organs.append(
+        Organ(
+            "bud",
+            "leaf",
+            parent="stem",
+            attach=1.0,
+            length=(0.0, 4.0),
+            width=0.35,
+            elevation=(1.1, 1.1),
+            azimuth=(0.7, 0.7),
+            birth=0.3,
+        )
+    )
+    return organs
+
+
+def _drooping(seed: int) -> list[Organ]:
+    """A base organ with an old leaf that droops below it; younger leaves above."""
+    rng = np.random.default_rng([seed, 12])
+    organs = [Organ("base", "stem", length=(4.0, 5.0), width=0.5, elevation=(1.57, 1.57))]
+    organs.append(
+        Organ(
+            "old",
+            "leaf",
+            parent="base",
+            attach=0.1,
+            length=(7.0, 7.5),
+            width=0.3,
+            elevation=(0.15, -0.55),
+            azimuth=(0.3, 0.4),
+            curvature=0.3,
+        )
+    )
+    for index in range(4):
+        azimuth = 1.5 + 1.4 * index + rng.normal(0, 0.1)
+        organs.append(
+            Organ(
+                f"leaf{index}",
+                "leaf",
+                parent="base",
+                attach=0.45 + 0.15 * index,
+                length=(rng.uniform(4, 5), rng.uniform(6, 7.5)),
+                width=0.3,
+                elevation=(rng.uniform(0.3, 0.6),) * 2,
+                azimuth=(azimuth, azimuth + rng.normal(0, 0.1)),
+            )
+        )
+    organs.append(
+        Organ(
+            "young",
+            "leaf",
+            parent="base",
+            attach=1.0,
+            length=(0, 3.0),
+            width=0.3,
+            elevation=(0.9, 0.9),
+            azimuth=(4.0, 4.0),
+            birth=0.35,
+        )
+    )
+    return organs
+
+
+def _touching(seed: int) -> list[Organ]:
+    """Leaves on a stem, two of which swing together until their tips touch."""
+    rng = np.random.default_rng([seed, 13])
+    organs = [Organ("stem", "stem", length=(9.0, 11.0), width=0.3, elevation=(1.57, 1.57))]
+    for index in range(5):
+        azimuth = 2.4 * index + rng.normal(0, 0.1)
+        organs.append(
+            Organ(
+                f"leaf{index}",
+                "leaf",
+                parent="stem",
+                attach=0.3 + 0.15 * index,
+                length=(rng.uniform(4, 5), rng.uniform(5.5, 6.5)),
+                width=0.3,
+                elevation=(0.3, 0.35),
+                azimuth=(azimuth, azimuth + rng.normal(0, 0.1)),
+            )
+        )
+    # leaf A swings towards leaf B's tip: apart at t = 0, touching at t = 1
+    organs.append(
+        Organ(
+            "A",
+            "leaf",
+            parent="stem",
+            attach=0.68,
+            length=(5.0, 6.0),
+            width=0.3,
+            elevation=(0.1, 0.1),
+            azimuth=(5.3, 5.9),
+        )
+    )
+    organs.append(
+        Organ(
+            "B",
+            "leaf",
+            parent="stem",
+            attach=0.7,
+            length=(5.0, 6.0),
+            width=0.3,
+            elevation=(0.1, 0.1),
+            azimuth=(6.9, 6.05),
+        )
+    )
+    return organs
+
+
+def _parts(seed: int) -> list[Organ]:
+    """Nine named parts on a stem and a tenth that appears (R10 beside R1…R9)."""
+    rng = np.random.default_rng([seed, 14])
+    organs = [Organ("R0", "stem", length=(10.0, 12.0), width=0.3, elevation=(1.57, 1.57))]
+    for index in range(1, 10):
+        azimuth = 2.39996 * index + rng.normal(0, 0.1)
+        organs.append(
+            Organ(
+                f"R{index}",
+                "leaf",
+                parent="R0",
+                attach=0.1 + 0.09 * index,
+                length=(rng.uniform(3, 5), rng.uniform(5, 7)),
+                width=0.3,
+                elevation=(rng.uniform(0.2, 0.6),) * 2,
+                azimuth=(azimuth, azimuth + rng.normal(0, 0.2)),
+            )
+        )
+    organs.append(
+        Organ(
+            "R10",
+            "leaf",
+            parent="R0",
+            attach=1.0,
+            length=(0, 3.5),
+            width=0.3,
+            elevation=(0.8, 0.8),
+            azimuth=(1.0, 1.0),
+            birth=0.3,
+        )
+    )
+    return organs
+
+
+def organ_case(name, organs, density, noise, seed, labels="none") -> Case:
+    p, names_p = organ_scan(organs, 0.0, density, noise, seed)
+    q, names_q = organ_scan(organs, 1.0, density, noise, seed + 1)
+    truth = organ_truth(organs, 0.5, density)
+    return Case(name, [p, q], (0.0, 0.5, 1.0), truth, [names_p, names_q], labels)
+
+
+def ci_cases() -> list[Case]:
+    """The default config's synthetic sequences (the generator of the ci run), interior scans."""
+    config = validate_config(_default_config_plants())
+    cases = []
+    for sequence, spec in config["synthetic"]["plants"].items():
+        times = [s["time"] for s in config["plants"][sequence]["scans"]]
+        model = PlantModel(times, preset=spec["preset"], seed=spec["seed"], decay=spec["decay"])
+        scans = [synthetic_scan(model, i, labels="none") for i in range(len(times))]
+        for held in range(1, len(times) - 1):
+            truth = scans[held].true_points
+            cases.append(
+                Case(
+                    f"ci {sequence} scan {held}",
+                    [scans[held - 1].points, scans[held + 1].points],
+                    (times[held - 1], times[held], times[held + 1]),
+                    truth,
+                    [
+                        scans[held - 1].true_labels.astype(str),
+                        scans[held + 1].true_labels.astype(str),
+                    ],
+                )
+            )
+    return cases
+
+
+def _default_config_plants() -> dict:
+    import yaml
+
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    return {"plants": config["plants"], "synthetic": config["synthetic"], "seed": 0}
+
+
+def tomato_cases() -> list[Case]:
+    directory = ROOT.parent / "shared" / "data" / "tomato4d"
+    if not directory.is_dir():
+        return []
+    files = {0: "03-05.xyz", 1: "03-06.xyz", 3: "03-08.ply", 5: "03-10.ply"}
+    days = {day: load_scan(directory / name).points for day, name in files.items()}
+    cases = []
+    for held, (before, after) in ((1, (0, 3)), (3, (1, 5))):
+        t = tuple(float(d) for d in (before, held, after))
+        cases.append(Case(f"tomato4d day {held}", [days[before], days[after]], t, days[held]))
+    return cases
+
+
+def all_cases() -> list[Case]:
+    cases = [
+        organ_case("rosette (wide leaves rise and turn, one bud)", _rosette(5), 60, 0.02, 50),
+        organ_case("drooping old leaf below the base organ", _drooping(6), 60, 0.02, 60),
+        organ_case("touching leaves", _touching(7), 60, 0.02, 70),
+        organ_case("parts, consistent names, one new part", _parts(8), 60, 0.02, 80, "parts"),
+    ]
+    return cases + ci_cases()
+
+
+# --------------------------------------------------------------------- methods
+def _settings(labels: str, overrides: dict | None = None) -> dict:
+    config = validate_config(
+        {
+            "plants": {
+                "case": {
+                    "scans": [{"path": "a.ply", "time": 0}, {"path": "b.ply", "time": 1}],
+                    "labels": labels,
+                    **(overrides or {}),
+                }
+            }
+        }
+    )
+    return config["plants"]["case"]
+
+
+def segmentwise(case: Case, t: float, truth_correspondence: bool = False):
+    """Reconstruction at local time t by the segment-wise method (or with the true organs)."""
+    labels = "parts" if truth_correspondence else case.labels
+    settings = _settings(
+        labels, {"match": {"consistent_labels": labels != "none"}, "segment": dict(SEGMENT)}
+    )
+    names = case.names
+    if labels != "none":
+        union = sorted(set(names[0]) | set(names[1]))
+        codes = [np.searchsorted(union, n) for n in names]
+    else:
+        codes = [None, None]
+    segmentations = [
+        segment_with_settings(case.points[i], settings["up_axis"], settings["segment"], codes[i])
+        for i in (0, 1)
+    ]
+    match = settings["match"]
+    result = correspond_with_settings(
+        *(case.points[0], segmentations[0], case.points[1], segmentations[1]),
+        labels,
+        settings["segment"]["skeleton"],
+        match,
+    )
+    virtual = virtual_segments(
+        case.points[0],
+        segmentations[0],
+        case.points[1],
+        segmentations[1],
+        result.matches,
+        match["growth_points"],
+        settings["up_axis"],
+        match["decay"],
+    )
+    summary = {
+        "matches": [
+            {"kind": m.kind, "source_segments": list(m.source), "target_segments": list(m.target)}
+            for m in result.matches
+        ]
+    }
+    problems = match_problems(
+        segmentation_arrays(segmentations[0]),
+        segmentation_arrays(segmentations[1]),
+        summary,
+        virtual,
+        match["decay"],
+    )
+    pairs, _ = transport_matches(
+        case.points[0],
+        case.points[1],
+        problems,
+        TransportSettings(**settings["transport"]),
+        threads=2,
+    )
+    return interpolate(pairs, t), result
+
+
+def global_ot(case: Case, t: float):
+    rng = np.random.default_rng(0)
+    samples = []
+    for points in case.points:
+        chosen = rng.choice(len(points), min(GLOBAL_POINTS, len(points)), replace=False)
+        samples.append(points[np.sort(chosen)])
+    x, y = samples
+    plan = ot.emd(
+        np.full(len(x), 1 / len(x)), np.full(len(y), 1 / len(y)), ot.dist(x, y), numItermax=10**8
+    )
+    rows, columns = np.nonzero(plan > 1e-12)
+    pairs = PointPairs(
+        x[rows], y[columns], *(np.zeros(len(rows), np.int64),) * 3, np.zeros(len(rows), bool)
+    )
+    return interpolate(pairs, t)
+
+
+def measure(reconstruction, truth, scale):
+    return (
+        float(nearest_distances(reconstruction, truth).mean() * scale),
+        float(nearest_distances(truth, reconstruction).mean() * scale),
+    )
+
+
+def run_case(case: Case) -> dict:
+    t0, t1, t2 = case.times
+    t = (t1 - t0) / (t2 - t0)
+    everything = np.concatenate([*case.points, case.truth])
+    scale = 1.0 / float(np.max(np.ptp(everything, axis=0)))
+    row = {"case": case.name}
+    started = time.perf_counter()
+    reconstruction, result = segmentwise(case, t)
+    row["seconds"] = time.perf_counter() - started
+    row["otmorph"] = measure(reconstruction, case.truth, scale)
+    row["chosen"] = result.chosen
+    row["ratio_to_global"] = result.ratio
+    row["candidates"] = {k: v["cost"] for k, v in result.scores.items()}
+    row["global OT"] = measure(global_ot(case, t), case.truth, scale)
+    row["hold"] = measure(case.points[0] if t <= 0.5 else case.points[1], case.truth, scale)
+    if case.names is not None:
+        row["true"] = measure(segmentwise(case, t, truth_correspondence=True)[0], case.truth, scale)
+    return row
+
+
+def table(rows) -> str:
+    lines = [
+        "| held-out case | otmorph | one global OT | hold nearest | true correspondences "
+        "| chosen (cost / global) | better than global on both |",
+        "|---|---|---|---|---|---|---|",
+    ]
+
+    def cell(pair):
+        return f"{pair[0]:.4f} / {pair[1]:.4f}" if pair else "—"
+
+    for row in rows:
+        better = row["otmorph"][0] < row["global OT"][0] and row["otmorph"][1] < row["global OT"][1]
+        lines.append(
+            f"| {row['case']} | {cell(row['otmorph'])} | {cell(row['global OT'])} | "
+            f"{cell(row['hold'])} | {cell(row.get('true'))} | "
+            f"{row['chosen']} ({row['ratio_to_global']:.2f}) | {'yes' if better else '**no**'} |"
+        )
+    ours = np.mean([np.mean(r["otmorph"]) for r in rows if "true" in r])
+    ideal = np.mean([np.mean(r["true"]) for r in rows if "true" in r])
+    lines.append("")
+    lines.append(
+        f"Mean of both distances over the cases with truth: otmorph {ours:.4f}, true "
+        f"correspondences {ideal:.4f} (ratio {ours / ideal:.2f})."
+    )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", help="run the cases whose name contains this")
+    parser.add_argument("--skip-tomato", action="store_true")
+    parser.add_argument("--segment", action="append", default=[], help="key=value (YAML)")
+    arguments = parser.parse_args()
+    import yaml
+
+    for item in arguments.segment:
+        key, value = item.split("=", 1)
+        SEGMENT[key] = yaml.safe_load(value)
+    cases = all_cases() + ([] if arguments.skip_tomato else tomato_cases())
+    if arguments.only:
+        cases = [c for c in cases if arguments.only in c.name]
+    rows = []
+    for case in cases:
+        rows.append(run_case(case))
+        print(json.dumps(rows[-1]), flush=True)
+    text = table(rows)
+    print(text)
+    OUTPUT.mkdir(parents=True, exist_ok=True)
+    (OUTPUT / "correspondence.md").write_text(text + "\n", encoding="utf-8")
+    (OUTPUT / "correspondence.json").write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()
