@@ -65,6 +65,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import ot
 from scipy.optimize import linear_sum_assignment
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from otmorph.plants.match import SegmentMatch, match_segments
@@ -101,6 +103,8 @@ class Correspondence:
         The chosen candidate's cost over ``global_cost``.
     fallback : bool
         True when no segment-wise candidate was within ``GLOBAL_FALLBACK_RATIO``.
+    creation_cost : float
+        λ, the price of creating or losing a unit of mass (scan units²).
     """
 
     matches: list[SegmentMatch]
@@ -109,13 +113,15 @@ class Correspondence:
     global_cost: float = 0.0
     ratio: float = 0.0
     fallback: bool = False
+    creation_cost: float = 0.0
 
     def report(self) -> dict:
         """The figures for the match artifact (JSON-ready)."""
         return {
             "chosen": self.chosen,
-            "criterion": "½(a+b)·W2² per matched group + a·W2² per growth/decay "
-            "(a, b: surface shares)",
+            "criterion": "½(a+b)·W2² per matched group + a·(W2² to the other scan's l "
+            "nearest points + creation cost) per growth/decay (a, b: surface shares)",
+            "creation_cost": self.creation_cost,
             "candidates": self.scores,
             "global_cost": self.global_cost,
             "ratio_to_global": self.ratio,
@@ -145,7 +151,8 @@ def correspond(
     by : {"shape", "labels"}
         ``"labels"``: equal part names are the correspondence (the only
         candidate); ``"shape"``: the ``candidates``.
-    candidates : tuple of {"walk", "assignment"}
+    candidates : tuple of {"walk", "assignment", "flow"}
+        ``flow`` runs for geometric segmentations only (``walk_options["merge"]``).
     growth_points : int
         l, the size of a growth's virtual source (as in the match config).
     wasserstein_points : int
@@ -197,9 +204,17 @@ def correspond(
     ratio = scores[chosen]["cost"] / global_cost if global_cost > 0 else 1.0
     if ratio > GLOBAL_FALLBACK_RATIO:
         return Correspondence(
-            scorer.everything(), "global", scores, global_cost, float(ratio), True
+            scorer.everything(),
+            "global",
+            scores,
+            global_cost,
+            float(ratio),
+            True,
+            scorer.creation_cost,
         )
-    return Correspondence(found[chosen], chosen, scores, global_cost, float(ratio), False)
+    return Correspondence(
+        found[chosen], chosen, scores, global_cost, float(ratio), False, scorer.creation_cost
+    )
 
 
 def correspond_with_settings(
@@ -447,6 +462,27 @@ class MatchingCost:
             groups, left_p, left_q = self._join_leftovers(groups, left_p, left_q)
         return self._as_matches(groups, left_p, left_q)
 
+    def _cheaper_to_leave(self, groups):
+        """The first ``(side, group, segment)`` whose growth or decay costs less than keeping it.
+
+        Groups in order, P's side first, segments by index; None when no segment is.
+        """
+        for group_p, group_q in groups:
+            for side, group in ((0, group_p), (1, group_q)):
+                if len(group) < 2:
+                    continue
+                before = self.matched_cost(group_p, group_q)
+                for segment in sorted(group):
+                    rest = [s for s in group if s != segment]
+                    after = (
+                        self.matched_cost(rest, group_q)
+                        if side == 0
+                        else self.matched_cost(group_p, rest)
+                    )
+                    if after + self.virtual(side, (segment,))[0] < before:
+                        return side, group, segment
+        return None
+
     def _as_matches(self, groups, left_p, left_q) -> list[SegmentMatch]:
         """Matched groups (by their first P segment), then growth, then decay, each sorted."""
         matches = [
@@ -532,54 +568,37 @@ class MatchingCost:
         """
         flow = self.segment_flow()
         n, m = flow.shape
-        parent = list(range(n + m))
-
-        def find(a):
-            while parent[a] != a:
-                parent[a] = parent[parent[a]]
-                a = parent[a]
-            return a
-
-        for i in range(n):
-            if flow[i].sum() > 0:
-                parent[find(i)] = find(n + int(np.argmax(flow[i])))
-        for j in range(m):
-            if flow[:, j].sum() > 0:
-                parent[find(n + j)] = find(int(np.argmax(flow[:, j])))
+        # Each segment's link to its dominant partner; the groups are the linked components.
+        sources = [i for i in range(n) if flow[i].sum() > 0]
+        targets = [j for j in range(m) if flow[:, j].sum() > 0]
+        links = coo_matrix(
+            (
+                np.ones(len(sources) + len(targets)),
+                (
+                    [*sources, *(n + j for j in targets)],
+                    [
+                        *(n + int(np.argmax(flow[i])) for i in sources),
+                        *(int(np.argmax(flow[:, j])) for j in targets),
+                    ],
+                ),
+            ),
+            shape=(n + m, n + m),
+        )
+        _, component = connected_components(links, directed=False)
         components: dict[int, tuple[list, list]] = {}
         for node in range(n + m):
             if node < n and not len(self.members[0][node]):
                 continue
             if node >= n and not len(self.members[1][node - n]):
                 continue
-            group = components.setdefault(find(node), ([], []))
+            group = components.setdefault(int(component[node]), ([], []))
             (group[0].append(node) if node < n else group[1].append(node - n))
         groups = [g for g in components.values() if g[0] and g[1]]
         left_p = [s for g in components.values() if not g[1] for s in g[0]]
         left_q = [t for g in components.values() if not g[0] for t in g[1]]
         # Leave a group to grow or decay where that is cheaper.
-        changed = True
-        while changed:
-            changed = False
-            for _number, (group_p, group_q) in enumerate(groups):
-                for side, group in ((0, group_p), (1, group_q)):
-                    if len(group) < 2:
-                        continue
-                    before = self.matched_cost(group_p, group_q)
-                    for segment in sorted(group):
-                        rest = [s for s in group if s != segment]
-                        after = (
-                            self.matched_cost(rest, group_q)
-                            if side == 0
-                            else self.matched_cost(group_p, rest)
-                        )
-                        if after + self.virtual(side, (segment,))[0] < before:
-                            group.remove(segment)
-                            (left_p if side == 0 else left_q).append(segment)
-                            changed = True
-                            break
-                    if changed:
-                        break
-                if changed:
-                    break
+        while (leaving := self._cheaper_to_leave(groups)) is not None:
+            side, group, segment = leaving
+            group.remove(segment)
+            (left_p if side == 0 else left_q).append(segment)
         return self._as_matches(groups, left_p, left_q)
