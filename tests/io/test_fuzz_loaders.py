@@ -28,7 +28,19 @@ FUZZ = settings(
     database=None,
     suppress_health_check=[HealthCheck.too_slow],
 )
-SCAN_SUFFIXES = (".ply", ".xyz", ".txt", ".pcd", ".npy", ".npz", ".obj", ".stl")
+SCAN_SUFFIXES = (
+    ".ply",
+    ".xyz",
+    ".txt",
+    ".pcd",
+    ".npy",
+    ".npz",
+    ".obj",
+    ".stl",
+    ".las",
+    ".laz",
+    ".e57",
+)
 PLY_TYPES = (
     "char",
     "uchar",
@@ -111,6 +123,56 @@ def test_valid_looking_ply_headers(content, labels):
         path = Path(folder) / "scan.ply"
         path.write_bytes(content)
         _load_or_documented_error(path, labels)
+
+
+@st.composite
+def ply_meshes(draw):
+    """PLY meshes with random polygon lists (lengths 0–6, indices in and out of range),
+    extra face properties before or after the list, counts that sometimes lie, and a
+    body sometimes cut short."""
+    encoding = draw(st.sampled_from(["ascii", "binary_little_endian", "binary_big_endian"]))
+    vertices = draw(st.integers(0, 8))
+    faces = draw(
+        st.lists(st.lists(st.integers(-1, vertices + 1), min_size=0, max_size=6), max_size=8)
+    )
+    flags_first = draw(st.booleans())
+    declared = len(faces) + draw(st.sampled_from([0, 0, 0, -1, 1]))
+    count_type = draw(st.sampled_from(["uchar", "int", "uint"]))
+    lines = ["ply", f"format {encoding} 1.0", f"element vertex {vertices}"]
+    lines += ["property float x", "property float y", "property float z"]
+    lines.append(f"element face {max(declared, 0)}")
+    face_lines = [f"property list {count_type} int vertex_indices"]
+    face_lines.insert(0 if flags_first else 1, "property int flags")
+    lines += [*face_lines, "end_header"]
+    header = ("\n".join(lines) + "\n").encode()
+    coordinates = draw(
+        st.lists(st.floats(-10, 10, width=32), min_size=3 * vertices, max_size=3 * vertices)
+    )
+    if encoding == "ascii":
+        rows = [" ".join(map(repr, coordinates[3 * i : 3 * i + 3])) for i in range(vertices)]
+        for face in faces:
+            words = [str(len(face)), *map(str, face)]
+            rows.append(" ".join(["0", *words] if flags_first else [*words, "0"]))
+        body = ("\n".join(rows) + "\n").encode()
+    else:
+        order = "<" if encoding == "binary_little_endian" else ">"
+        count_code = {"uchar": "B", "int": "i", "uint": "I"}[count_type]
+        body = struct.pack(f"{order}{3 * vertices}f", *coordinates)
+        for face in faces:
+            listed = struct.pack(f"{order}{count_code}{len(face)}i", len(face), *face)
+            flags = struct.pack(f"{order}i", 0)
+            body += flags + listed if flags_first else listed + flags
+    cut = draw(st.integers(0, len(body))) if draw(st.booleans()) else len(body)
+    return header + body[:cut]
+
+
+@FUZZ
+@given(content=ply_meshes())
+def test_ply_meshes_with_random_polygons(content):
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "mesh.ply"
+        path.write_bytes(content)
+        _load_or_documented_error(path)
 
 
 @st.composite

@@ -113,7 +113,9 @@ def test_mesh_without_faces_is_refused(tmp_path):
         ("ragged.xyz", "1 2 3\n1 2 3 4\n", "differing column counts"),
         ("words.xyz", "1 2 x\n", "numeric"),
         ("float_label.xyz", "1 2 3 0.5\n", "non-integer"),
-        ("scan.las", "1 2 3\n", "unsupported scan format"),
+        ("scan.csv", "1,2,3\n", "unsupported scan format"),
+        ("scan.las", "1 2 3\n", "not a readable LAS/LAZ file"),
+        ("scan.e57", "1 2 3\n", "not a readable E57 file"),
     ],
 )
 def test_bad_scans_name_file_and_problem(tmp_path, name, content, message):

@@ -4,7 +4,16 @@ Supported inputs (by file suffix):
 
 ========================  ===================================================
 ``.ply``                  point cloud (``x y z``, optional ``red green blue``
-                          and ``label``); a PLY with faces is a mesh
+                          and ``label``); a PLY with faces is a mesh: any
+                          polygons (triangles, quads, concave n-gons), any
+                          extra vertex and face properties, binary or ASCII,
+                          read by :mod:`otmorph.io.ply`
+``.las``, ``.laz``        LiDAR through laspy (LAZ decompressed by lazrs):
+                          scaled x y z in float64, ``red green blue``, labels
+                          from an extra dimension named like a label, else
+                          ``classification``
+``.e57``                  every scan of the file through pye57, each moved by
+                          its pose, cartesian x y z and colours
 ``.pcd``                  point cloud through open3d (no labels)
 ``.xyz``, ``.txt``        text, whitespace or comma separated, ``#`` comments;
                           3 columns ``x y z``, 4 ``x y z label``, 6
@@ -12,8 +21,15 @@ Supported inputs (by file suffix):
 ``.npy``                  (n, 3) or (n, 4) array, the 4th column a label
 ``.npz``                  ``points`` (n, 3), optional ``labels`` (n,),
                           ``colors`` (n, 3)
-``.obj .stl .off .glb``   meshes, sampled on the surface by trimesh with a
-``.gltf``                 fixed seed
+``.obj .stl .off .glb``   meshes through trimesh
+``.gltf``
+========================  ===================================================
+
+Meshes of every format are sampled uniformly by area with a fixed seed (per
+part: the seed plus the part's index), vertex colours interpolated where the
+mesh has them.
+
+========================  ===================================================
 a directory               one file per labelled part (``labels: parts``);
                           the label is the part's index in sorted file-name
                           order, its name the file's stem
@@ -30,13 +46,15 @@ from pathlib import Path
 import numpy as np
 
 from otmorph.errors import InputFileError
-from otmorph.io.ply import read_ply_header, read_ply_vertices
+from otmorph.io.ply import read_ply_header, read_ply_mesh, read_ply_vertices
+from otmorph.meshes.surface_sampling import sample_surface, surface_area
+from otmorph.meshes.triangulate import triangulate_polygons
 
 LABEL_MODES = ("none", "column", "parts")
 # The fewest points a rigid alignment, and a segment's orientation, are defined by.
 MIN_DISTINCT_POINTS = 3
 MESH_SUFFIXES = (".obj", ".stl", ".off", ".glb", ".gltf")
-POINT_SUFFIXES = (".ply", ".pcd", ".xyz", ".txt", ".npy", ".npz")
+POINT_SUFFIXES = (".ply", ".las", ".laz", ".e57", ".pcd", ".xyz", ".txt", ".npy", ".npz")
 _PLY_LABEL_NAMES = ("label", "labels", "scalar_label", "segment", "class")
 
 
@@ -170,7 +188,7 @@ def _load_ply(path: Path, mesh_samples: int, seed: int) -> _Raw:
     header = read_ply_header(path)
     faces = header.element("face")
     if faces is not None and faces.count > 0:
-        return _load_mesh(path, mesh_samples, seed)
+        return _load_ply_mesh(path, mesh_samples, seed)
     vertices = read_ply_vertices(path)
     missing = [axis for axis in "xyz" if axis not in vertices]
     if missing:
@@ -182,12 +200,8 @@ def _load_ply(path: Path, mesh_samples: int, seed: int) -> _Raw:
     labels = None
     if label_key is not None:
         labels = _integral_labels(path, vertices[label_key])
-    colors = None
-    if all(channel in vertices for channel in ("red", "green", "blue")):
-        stacked = np.column_stack([vertices[c] for c in ("red", "green", "blue")])
-        scale = 255.0 if np.issubdtype(stacked.dtype, np.integer) else 1.0
-        colors = (stacked.astype(np.float64) / scale).astype(np.float32)
-    return _Raw(points, labels, colors)
+    colors = _ply_colors(vertices)
+    return _Raw(points, labels, None if colors is None else colors.astype(np.float32))
 
 
 def _load_pcd(path: Path, mesh_samples: int, seed: int) -> _Raw:
@@ -261,6 +275,21 @@ def _load_npz(path: Path, mesh_samples: int, seed: int) -> _Raw:
     return _Raw(points, labels, colors)
 
 
+def _load_ply_mesh(path: Path, mesh_samples: int, seed: int) -> _Raw:
+    mesh = read_ply_mesh(path)
+    missing = [axis for axis in "xyz" if axis not in mesh.vertices]
+    if missing:
+        raise InputFileError(
+            path,
+            f"PLY vertices lack {', '.join(missing)}; found properties {sorted(mesh.vertices)}",
+        )
+    vertices = np.column_stack([mesh.vertices[axis].astype(np.float64) for axis in "xyz"])
+    if not np.isfinite(vertices).all():
+        raise InputFileError(path, "mesh vertices have non-finite coordinates (NaN or infinity)")
+    triangles, _ = triangulate_polygons(vertices, mesh.faces.offsets, mesh.faces.values)
+    return _sampled(path, vertices, triangles, _ply_colors(mesh.vertices), mesh_samples, seed)
+
+
 def _load_mesh(path: Path, mesh_samples: int, seed: int) -> _Raw:
     import trimesh
 
@@ -273,10 +302,124 @@ def _load_mesh(path: Path, mesh_samples: int, seed: int) -> _Raw:
     faces = getattr(loaded, "faces", None)
     if faces is None or len(faces) == 0:
         raise InputFileError(path, "mesh has no faces; cannot sample its surface")
-    if not loaded.area > 0:
-        raise InputFileError(path, f"mesh surface area is {loaded.area}; cannot sample it")
-    points, _ = trimesh.sample.sample_surface(loaded, mesh_samples, seed=seed)
-    return _Raw(np.asarray(points, dtype=np.float64))
+    colors = None
+    if getattr(loaded.visual, "kind", None) == "vertex":
+        colors = unit_colors(np.asarray(loaded.visual.vertex_colors)[:, :3])
+    vertices = np.asarray(loaded.vertices, dtype=np.float64)
+    return _sampled(path, vertices, np.asarray(faces), colors, mesh_samples, seed)
+
+
+def _sampled(path, vertices, triangles, colors, mesh_samples, seed) -> _Raw:
+    area = surface_area(vertices, triangles) if len(triangles) else 0.0
+    if not area > 0:
+        raise InputFileError(
+            path,
+            f"mesh surface area is {area} ({len(triangles)} triangles); cannot sample it",
+        )
+    points, sampled_colors = sample_surface(vertices, triangles, mesh_samples, seed, colors)
+    return _Raw(points, None, sampled_colors)
+
+
+def _ply_colors(vertices: dict[str, np.ndarray]) -> np.ndarray | None:
+    """(n, 3) float RGB in [0, 1] of PLY vertex colours (8-bit integers or floats), or None."""
+    if not all(channel in vertices for channel in ("red", "green", "blue")):
+        return None
+    return unit_colors(np.column_stack([vertices[c] for c in ("red", "green", "blue")]))
+
+
+def unit_colors(values: np.ndarray) -> np.ndarray:
+    """(n, 3) colours as float64 in [0, 1], whatever range the file stores them in.
+
+    Integers are 8-bit (/ 255) unless a value exceeds 255, then 16-bit
+    (/ 65535); floats are taken as [0, 1] unless a value exceeds 1, then as
+    0–255.
+    """
+    values = np.asarray(values)
+    largest = float(np.nanmax(values, initial=0))
+    if np.issubdtype(values.dtype, np.integer):
+        scale = 65535.0 if largest > 255 else 255.0
+    else:
+        scale = 255.0 if largest > 1 else 1.0
+    return values.astype(np.float64) / scale
+
+
+def _load_las(path: Path, mesh_samples: int, seed: int) -> _Raw:
+    import laspy
+
+    try:
+        with laspy.open(path) as reader:
+            header = reader.header
+            compressed = bool(header.are_points_compressed)
+            if compressed and not laspy.LazBackend.detect_available():
+                raise InputFileError(
+                    path,
+                    "LAZ-compressed points, but no LAZ backend is installed; expected lazrs "
+                    "(in otmorph's requirements.lock: rerun 'make setup', or "
+                    "'pip install lazrs') or laszip",
+                )
+            if header.point_count == 0:
+                raise InputFileError(path, "LAS file holds no points (its header counts 0)")
+            las = reader.read()
+    except InputFileError:
+        raise
+    except Exception as error:  # laspy raises many types for corrupt files
+        raise InputFileError(
+            path, f"not a readable LAS/LAZ file ({type(error).__name__}: {error})"
+        ) from None
+    if len(las.points) == 0:
+        raise InputFileError(path, "LAS file holds no points")
+    points = np.column_stack([np.asarray(las.x), np.asarray(las.y), np.asarray(las.z)]).astype(
+        np.float64
+    )
+    names = set(las.point_format.dimension_names)
+    colors = None
+    if {"red", "green", "blue"} <= names:
+        # LAS colours are 16-bit; many writers store 8-bit values in them
+        stacked = np.column_stack([np.asarray(las[c]) for c in ("red", "green", "blue")])
+        colors = unit_colors(stacked.astype(np.uint16)).astype(np.float32)
+    extra = [dimension.name for dimension in las.point_format.extra_dimensions]
+    label_key = next((name for name in _PLY_LABEL_NAMES if name in extra), "classification")
+    labels = _integral_labels(path, np.asarray(las[label_key]))
+    return _Raw(points, labels, colors)
+
+
+def _load_e57(path: Path, mesh_samples: int, seed: int) -> _Raw:
+    import pye57
+
+    try:
+        file = pye57.E57(str(path))
+        scans = [
+            file.read_scan(index, colors=_e57_has_colors(file, index), ignore_missing_fields=True)
+            for index in range(file.scan_count)
+        ]
+    except Exception as error:  # libE57Format raises its own types for corrupt files
+        raise InputFileError(
+            path, f"not a readable E57 file ({type(error).__name__}: {error})"
+        ) from None
+    scans = [scan for scan in scans if len(scan.get("cartesianX", ()))]
+    if not scans:
+        raise InputFileError(path, "E57 file holds no cartesian points")
+    points = np.concatenate(
+        [
+            np.column_stack([scan[f"cartesian{axis}"] for axis in "XYZ"]).astype(np.float64)
+            for scan in scans
+        ]
+    )
+    colors = None
+    if all("colorRed" in scan for scan in scans):
+        stacked = np.concatenate(
+            [
+                np.column_stack([scan[f"color{c}"] for c in ("Red", "Green", "Blue")])
+                for scan in scans
+            ]
+        )
+        colors = unit_colors(stacked).astype(np.float32)
+    return _Raw(points, None, colors)
+
+
+def _e57_has_colors(file, index: int) -> bool:
+    fields = file.get_header(index).point_fields
+    return all(name in fields for name in ("colorRed", "colorGreen", "colorBlue"))
 
 
 def _split_columns(path: Path, table: np.ndarray) -> _Raw:
@@ -291,10 +434,7 @@ def _split_columns(path: Path, table: np.ndarray) -> _Raw:
     labels = _integral_labels(path, table[:, -1]) if columns in (4, 7) else None
     colors = None
     if columns in (6, 7):
-        colors = table[:, 3:6]
-        if np.nanmax(colors, initial=0.0) > 1.0:
-            colors = colors / 255.0
-        colors = colors.astype(np.float32)
+        colors = unit_colors(table[:, 3:6]).astype(np.float32)
     return _Raw(np.ascontiguousarray(points), labels, colors)
 
 
@@ -349,6 +489,9 @@ def _distinct_points(points: np.ndarray, enough: int) -> int:
 
 _LOADERS: dict[str, Callable[[Path, int, int], _Raw]] = {
     ".ply": _load_ply,
+    ".las": _load_las,
+    ".laz": _load_las,
+    ".e57": _load_e57,
     ".pcd": _load_pcd,
     ".xyz": _load_text,
     ".txt": _load_text,

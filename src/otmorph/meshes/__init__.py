@@ -1,0 +1,1 @@
+"""Polygon meshes: triangulation of any polygon and seeded sampling of their surfaces."""
