@@ -47,7 +47,10 @@ dependencies:
       - jsonschema-specifications==2025.9.1
       - jupyter_core==5.9.1
       - jupyterlab_widgets==3.0.17
+      - laspy==2.7.0
+      - lazrs==0.8.2
       - lazy-importer==0.1.0
+      - mapbox_earcut==2.1.0
       - MarkupSafe==3.0.4
       - matplotlib-inline==0.2.2
       - mypy_extensions==1.2.0
@@ -75,9 +78,11 @@ dependencies:
       - pure_eval==0.2.4
       - pydantic==2.14.4
       - pydantic_core==2.50.5
+      - pye57==0.4.19
       - pyglet==2.1.19
       - Pygments==2.21.0
       - PyOpenGL==3.1.0
+      - pyquaternion==0.9.9
       - pyrender==0.1.45
       - pytest==9.2.0
       - python-dateutil==4.0.0

@@ -11,6 +11,7 @@ run_logged(
     transports=list(snakemake.input.transports),
     segment_arrays=list(snakemake.input.segments),
     sequence_summary=snakemake.input.sequence,
+    align_summary=snakemake.input.align,
     frames_per_time_unit=snakemake.params.frames_per_time_unit,
     settings=dict(snakemake.params.settings),
     output_usd=snakemake.output.usd,

@@ -9,6 +9,7 @@ workflow and compares.
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
@@ -26,8 +27,13 @@ RENDERED_FOLDER = "/render/"
 SNAKEMAKE_MARKERS = (".snakemake_timestamp",)
 
 
-def run_snakemake(directory: Path, *arguments: str, cores: int = 2, timeout: int = 600):
-    """Run our Snakefile with ``directory`` as working directory; returns the CompletedProcess."""
+def run_snakemake(
+    directory: Path, *arguments: str, cores: int = 2, timeout: int = 600, env: dict | None = None
+):
+    """Run our Snakefile with ``directory`` as working directory; returns the CompletedProcess.
+
+    ``env`` adds to (or replaces) variables of this process's environment.
+    """
     command = [
         sys.executable,
         "-m",
@@ -39,7 +45,13 @@ def run_snakemake(directory: Path, *arguments: str, cores: int = 2, timeout: int
         *arguments,
     ]
     return subprocess.run(
-        command, cwd=directory, capture_output=True, text=True, timeout=timeout, check=False
+        command,
+        cwd=directory,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+        env=None if env is None else {**os.environ, **env},
     )
 
 

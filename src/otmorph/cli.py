@@ -171,6 +171,7 @@ def _plant_export(arguments):
         "transports": arguments.transports,
         "segment_arrays": arguments.segments,
         "sequence_summary": arguments.sequence_summary,
+        "align_summary": arguments.align_summary,
         "frames_per_time_unit": arguments.frames_per_time_unit,
         "settings": {
             "meters_per_unit": arguments.meters_per_unit,
@@ -562,6 +563,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     command.add_argument("--sequence", required=True, help="the name recorded in the file")
     command.add_argument("--sequence-summary", required=True, help="ingest sequence.json")
+    command.add_argument(
+        "--align-summary", required=True, help="align.json (the sequence's local origin)"
+    )
     command.add_argument("--segments", nargs="+", required=True, help="segment .npz per scan")
     command.add_argument(
         "--transports", nargs="+", required=True, help="ot-solve .npz per successive pair"

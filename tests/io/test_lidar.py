@@ -11,6 +11,7 @@ import pytest
 
 from otmorph.errors import InputFileError
 from otmorph.io.scans import load_scan
+from tests.io.foreign_files import write_las
 
 # a field plant in UTM-like coordinates (metres)
 EASTING, NORTHING = 512345.0, 5412345.0
@@ -19,25 +20,6 @@ EASTING, NORTHING = 512345.0, 5412345.0
 def _plant(rng, count=500):
     local = rng.normal(scale=[0.1, 0.1, 0.25], size=(count, 3)) + np.array([0, 0, 0.3])
     return local + np.array([EASTING, NORTHING, 210.0])
-
-
-def write_las(path, points, *, colors=None, labels=None, classification=None, version="1.4"):
-    import laspy
-
-    header = laspy.LasHeader(point_format=3 if colors is not None else 1, version=version)
-    header.offsets = np.floor(points.min(axis=0)) if len(points) else np.zeros(3)
-    header.scales = np.array([1e-4, 1e-4, 1e-4])
-    if labels is not None:
-        header.add_extra_dim(laspy.ExtraBytesParams(name="segment", type=np.uint16))
-    las = laspy.LasData(header)
-    las.x, las.y, las.z = points[:, 0], points[:, 1], points[:, 2]
-    if colors is not None:
-        las.red, las.green, las.blue = colors.T
-    if labels is not None:
-        las.segment = labels
-    if classification is not None:
-        las.classification = classification
-    las.write(path)
 
 
 @pytest.mark.parametrize("suffix", [".las", ".laz"])

@@ -11,6 +11,7 @@ refused before anything runs.
 
 from __future__ import annotations
 
+import os
 import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -28,6 +29,7 @@ from otmorph.paints.color import linear_rgb_to_lab
 from otmorph.synthetic.paints import synthetic_paint
 from tests.conftest import run_snakemake
 from tests.goldens import SNAKEMAKE_MARKERS, artifact_checksums
+from tests.io.foreign_files import write_las, write_ply_mesh
 
 pytestmark = pytest.mark.workflow
 
@@ -129,6 +131,37 @@ def _check_faceless_ply(sequence: Path) -> None:
     assert (sequence / "animation.usdc").is_file()
 
 
+def _mesh_faces(name: str, faces: list[list[int]], declared: int | None = None) -> Callable:
+    def write(sequence: Path, rng, first) -> str:
+        corners = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], np.float32)
+        vertices = {axis: corners[:, i] for i, axis in enumerate("xyz")}
+        write_ply_mesh(sequence / name, vertices, faces)
+        if declared is not None:
+            data = (sequence / name).read_bytes()
+            count = f"element face {len(faces)}\n".encode()
+            (sequence / name).write_bytes(
+                data.replace(count, f"element face {declared}\n".encode())
+            )
+        return name
+
+    return write
+
+
+def _empty_las(sequence: Path, rng, first) -> str:
+    write_las(sequence / "1.las", np.zeros((0, 3)))
+    return "1.las"
+
+
+def _laz(sequence: Path, rng, first) -> str:
+    write_las(sequence / "1.laz", _cloud(rng) + 1000.0)
+    return "1.laz"
+
+
+# The catalogue runs as on a machine whose LAZ backend is missing: a module on PYTHONPATH
+# that fails to import as lazrs does when it is not installed.
+_NO_LAZ_BACKEND = "raise ModuleNotFoundError(\"No module named 'lazrs'\", name='lazrs')\n"
+
+
 SCAN_CASES: dict[str, ScanCase] = {
     "empty_file": ScanCase(_text("1.xyz", ""), "scan file is empty (0 bytes)"),
     "one_point": ScanCase(
@@ -188,6 +221,20 @@ SCAN_CASES: dict[str, ScanCase] = {
     ),
     "one_label": ScanCase(_labelled, None, check=_check_one_label, labels="column"),
     "ply_without_faces": ScanCase(_bytes("1.ply", _faceless_ply), None, check=_check_faceless_ply),
+    "ply_more_faces_than_held": ScanCase(
+        _mesh_faces("1.ply", [[0, 1, 2], [1, 3, 2]], declared=3),
+        "truncated PLY: header declares 3 faces, but the file ends within face 2",
+    ),
+    "ply_index_out_of_range": ScanCase(
+        _mesh_faces("1.ply", [[0, 1, 2, 3], [1, 7, 2]]),
+        "face 1 refers to vertex 7; expected indices 0 to 3 (the file declares 4 vertices)",
+    ),
+    "las_without_points": ScanCase(_empty_las, "LAS file holds no points (its header counts 0)"),
+    "laz_without_backend": ScanCase(
+        _laz,
+        "LAZ-compressed points, but no LAZ backend is installed; expected lazrs (in otmorph's "
+        "requirements.lock: rerun 'make setup', or 'pip install lazrs') or laszip",
+    ),
 }
 
 
@@ -406,7 +453,19 @@ def catalogue(tmp_path_factory):
     config = _valid_project(folder)
     files = _add_cases(folder, config)
     (folder / "c.yaml").write_text(yaml.safe_dump(config))
-    result = run_snakemake(folder, "--configfile", "c.yaml", "--keep-going", timeout=900)
+    stub = folder / "no_laz_backend"
+    stub.mkdir()
+    (stub / "lazrs.py").write_text(_NO_LAZ_BACKEND)
+    result = run_snakemake(
+        folder,
+        "--configfile",
+        "c.yaml",
+        "--keep-going",
+        timeout=900,
+        env={
+            "PYTHONPATH": os.pathsep.join(filter(None, [str(stub), os.environ.get("PYTHONPATH")]))
+        },
+    )
     return folder, files, result, result.stdout + result.stderr
 
 

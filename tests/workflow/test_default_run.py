@@ -353,7 +353,7 @@ def test_displaced_scans_are_aligned_back(default_run):
             default_run / f"resources/synthetic/plants/sapling/scan_{index:03d}.truth.npz"
         )
         assert np.linalg.norm(truth["displacement"][:3, 3]) > 500  # scans sat metres apart
-        offset = aligned[f"points_{index:03d}"] - truth["true_points"]
+        offset = aligned[f"points_{index:03d}"] + aligned["origin"] - truth["true_points"]
         assert np.linalg.norm(offset, axis=1).mean() < 5.0  # mm; measured 1.5–2.3
 
 

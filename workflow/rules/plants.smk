@@ -176,6 +176,7 @@ rule plant_export:
             index=scan_indices(wildcards.sequence),
         ),
         sequence="results/plants/{sequence}/ingest/sequence.json",
+        align="results/plants/{sequence}/align/align.json",
     output:
         usd="results/plants/{sequence}/animation.{usd_format}",
         summary="results/plants/{sequence}/animation.{usd_format}.json",

@@ -7,6 +7,11 @@ The stage follows ``DESIGN.md`` ("Outputs for DCC tools"): Z up,
 ``primvars:displayOpacity`` (vertex). Data with another up axis keeps its
 coordinates and gets a rotation on the Xform that maps that axis to +Z.
 
+Points are stored as float32 offsets from a local origin that the points
+prim holds in a double-precision ``xformOp:translate``, as DCC tools expect
+for georeferenced data: a plant at UTM coordinates (10⁶–10⁷ m) keeps its
+detail (float32 alone steps by 0.5 m there).
+
 The writes are atomic (a temporary file beside the target, then a rename)
 and byte-deterministic: nothing time- or path-dependent goes into the layer.
 """
@@ -35,8 +40,8 @@ class PointSample:
     Attributes
     ----------
     time_code : float
-    positions : (k, 3) float32
-        Scan units.
+    positions : (k, 3) float
+        Scan units, offsets from the animation's local origin.
     colors : (k, 3) float32
         displayColor, linear RGB in [0, 1].
     opacity : (k,) float32
@@ -61,6 +66,7 @@ def write_points_animation(
     up_axis: str = "z",
     meters_per_unit: float = 1.0,
     layer_data: dict | None = None,
+    origin=(0.0, 0.0, 0.0),
 ) -> None:
     """Write one animated ``UsdGeomPoints`` stage (``.usdc`` or ``.usda`` by the name).
 
@@ -78,6 +84,10 @@ def write_points_animation(
     layer_data : dict, optional
         ``customLayerData`` (nested dictionaries and typed arrays only, no
         list of dictionaries: USD cannot hold those).
+    origin : (3,) float64
+        The local origin, scan units: world = positions + origin (before the
+        up-axis rotation), held in the points prim's double-precision
+        ``xformOp:translate``.
     """
     from pxr import Gf, Sdf, Usd, UsdGeom, Vt
 
@@ -93,6 +103,9 @@ def write_points_animation(
         raise ValueError(f"up_axis: expected one of {sorted(_UP_ROTATIONS)}, received {up_axis!r}")
     if not meters_per_unit > 0:
         raise ValueError(f"meters_per_unit: expected > 0, received {meters_per_unit}")
+    origin = np.asarray(origin, dtype=np.float64)
+    if origin.shape != (3,) or not np.isfinite(origin).all():
+        raise ValueError(f"origin: expected 3 finite coordinates, received {origin.tolist()}")
     for sample in samples:
         check_sample(sample)
 
@@ -112,6 +125,7 @@ def write_points_animation(
         operation = root.AddRotateXOp() if axis == "X" else root.AddRotateYOp()
         operation.Set(degrees)
     points = UsdGeom.Points.Define(stage, POINTS_PRIM)
+    points.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*origin.tolist()))
     color = points.CreateDisplayColorPrimvar(UsdGeom.Tokens.vertex)
     opacity = points.CreateDisplayOpacityPrimvar(UsdGeom.Tokens.vertex)
     for sample in samples:
@@ -235,12 +249,29 @@ def point_sample_lengths(path: str | Path) -> list[dict]:
 
 
 def read_points(path: str | Path, time_code: float) -> np.ndarray:
-    """(k, 3) float32 points of the points prim at ``time_code``."""
+    """(k, 3) float32 points of the points prim at ``time_code``, as stored (local)."""
     from pxr import Usd, UsdGeom
 
     stage = Usd.Stage.Open(str(path))
     points = UsdGeom.Points(stage.GetPrimAtPath(POINTS_PRIM))
     return np.asarray(points.GetPointsAttr().Get(Usd.TimeCode(time_code)), dtype=np.float32)
+
+
+def read_world_points(path: str | Path, time_code: float) -> np.ndarray:
+    """(k, 3) float64 points of the points prim at ``time_code`` in world (stage) space.
+
+    The prim's local-to-world matrix (double precision: the local origin's
+    translate and the up-axis rotation) applied to the stored points, as a DCC
+    tool places them.
+    """
+    from pxr import Usd, UsdGeom
+
+    stage = Usd.Stage.Open(str(path))
+    points = UsdGeom.Points(stage.GetPrimAtPath(POINTS_PRIM))
+    code = Usd.TimeCode(time_code)
+    matrix = np.array(points.ComputeLocalToWorldTransform(code), dtype=np.float64)
+    local = np.asarray(points.GetPointsAttr().Get(code), dtype=np.float64)
+    return local @ matrix[:3, :3] + matrix[3, :3]  # USD matrices act on row vectors
 
 
 __all__ = [
@@ -252,6 +283,7 @@ __all__ = [
     "export_validated",
     "point_sample_lengths",
     "read_points",
+    "read_world_points",
     "validate_usd",
     "write_points_animation",
 ]

@@ -17,6 +17,12 @@ taller plant slides down into its shorter predecessor), while the base
 barely moves, so the shift along the up axis puts the aligned base anchor at
 the predecessor's height.
 
+The frame's origin is a *local origin* near the first scan
+(:func:`local_origin`): georeferenced scans (UTM-like coordinates of
+10⁶–10⁷ m) are worked on, and written, as offsets from it, so every stage
+computes near zero and the export can store float32 points under a
+double-precision translation.
+
 A result whose fitness (share of points with a correspondence) or RMSE
 misses the thresholds is rejected with a :class:`~otmorph.errors.NumericalWarning`
 and the anchor-only transform is used instead; both figures are kept.
@@ -58,6 +64,33 @@ class AlignmentResult:
     rmse: float
     accepted: bool
     start_angle_deg: float
+
+
+def local_origin(points: np.ndarray) -> np.ndarray:
+    """A round point near ``points`` from which they are stored as offsets.
+
+    The centre of the bounding box, truncated towards zero to a multiple of
+    the power of ten just below the box's diagonal: 0 for a 1.5 m plant
+    around the origin, ``(512345.2, 5412345.7, 210.3)`` for a 0.6 m plant
+    centred at UTM ``(512345.23, 5412345.71, 210.34)``. Offsets from it are
+    at most about 1.5 diagonals, which float32 holds to 10⁻⁷ of the plant's
+    size.
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+
+    Returns
+    -------
+    (3,) float64
+    """
+    points = checked_points(points, "points", minimum=1)
+    low, high = points.min(axis=0), points.max(axis=0)
+    diagonal = float(np.linalg.norm(high - low))
+    if not diagonal > 0:
+        return low + 0.0
+    step = 10.0 ** np.floor(np.log10(diagonal))
+    return np.trunc(0.5 * (low + high) / step) * step + 0.0  # + 0.0: no negative zeros
 
 
 def apply_transform(points: np.ndarray, transform: np.ndarray) -> np.ndarray:

@@ -10,6 +10,7 @@ thesis' figures do, and interpolated frames on white.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -25,7 +26,10 @@ MARGIN = 1.08  # the framing box grown by 8 %
 
 @dataclass(frozen=True)
 class AnimationFrame:
-    """Points and colours of one integer time code, and whether it shows an input scan."""
+    """Points and colours of one integer time code, and whether it shows an input scan.
+
+    ``positions`` are (k, 3) float64 world (stage) coordinates.
+    """
 
     time_code: float
     positions: np.ndarray
@@ -55,7 +59,7 @@ def read_animation_frames(path) -> list[AnimationFrame]:
         frames.append(
             AnimationFrame(
                 float(code),
-                world.astype(np.float32),
+                world,
                 np.asarray(color.Get(time), dtype=np.float32),
                 float(code) in scan_codes,
             )
@@ -94,6 +98,13 @@ def render_frames(
     """Render each frame; yields (frame, (height, width, 3) uint8) in order."""
     pyrender = pyrender_module()
     aspect = width / height
+    # rendered about the frames' centre: OpenGL's float32 would blur georeferenced coordinates
+    everything = np.concatenate([frame.positions for frame in frames if len(frame.positions)])
+    centre = 0.5 * (everything.min(axis=0) + everything.max(axis=0))
+    frames = [
+        dataclasses.replace(frame, positions=(frame.positions - centre).astype(np.float32))
+        for frame in frames
+    ]
     pose, half_height = camera_pose(frames, aspect)
     renderer = offscreen_renderer(width, height)
     renderer.point_size = point_size

@@ -62,10 +62,9 @@ def evaluate_sequence(
     everything = np.concatenate(clouds)
     extent = float(np.max(everything.max(axis=0) - everything.min(axis=0)))
     scale = 1.0 / extent
-    transforms = [
-        np.asarray(scan["transform"])
-        for scan in json.loads(Path(align_summary).read_text(encoding="utf-8"))["scans"]
-    ]
+    alignment = json.loads(Path(align_summary).read_text(encoding="utf-8"))
+    transforms = [np.asarray(scan["transform"]) for scan in alignment["scans"]]
+    origin = np.asarray(alignment["origin"], dtype=np.float64)
     transport_settings = TransportSettings(**settings)
     baseline_settings = dataclasses.replace(transport_settings, prealign="none", guide="none")
     progress = Progress("leave-one-out reconstructions", count - 2)
@@ -106,7 +105,7 @@ def evaluate_sequence(
         if truths is not None:
             truth = read_npz(truths[index])
             exact = _in_aligned_frame(
-                truth["true_points"], truth["displacement"], transforms[index]
+                truth["true_points"], truth["displacement"], origin, transforms[index]
             )
             record["exact_surface"] = {
                 "segmentwise": nearest_neighbour_statistics(segmentwise, exact, scale),
@@ -156,9 +155,10 @@ def evaluate_sequence(
     )
 
 
-def _in_aligned_frame(points, displacement, transform):
-    """Truth points (plant frame) → as scanned (displacement) → aligned (the align transform)."""
-    observed = points @ displacement[:3, :3].T + displacement[:3, 3]
+def _in_aligned_frame(points, displacement, origin, transform):
+    """Truth points (plant frame) → as scanned (displacement) → offsets from the local
+    origin → aligned (the align transform)."""
+    observed = points @ displacement[:3, :3].T + displacement[:3, 3] - origin
     return observed @ transform[:3, :3].T + transform[:3, 3]
 
 

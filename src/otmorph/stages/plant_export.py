@@ -27,6 +27,7 @@ def export_plant_animation(
     transports: list[str | Path],
     segment_arrays: list[str | Path],
     sequence_summary: str | Path,
+    align_summary: str | Path,
     frames_per_time_unit: float,
     settings: dict,
     output_usd: str | Path,
@@ -44,13 +45,23 @@ def export_plant_animation(
     opacity falls to 0 on fading decay, widths are ``point_width_factor`` ×
     the first scan's median nearest-neighbour spacing.
 
+    Points are written as offsets from the sequence's local origin
+    (``align_summary``), which the points prim holds in a double-precision
+    translate: world positions equal the aligned scans' to float32's
+    precision of offsets, whatever the coordinates' magnitude.
+
     Parameters
     ----------
+    align_summary : path
+        The align stage's ``align.json`` (its ``origin``).
     settings : dict
         ``meters_per_unit`` and ``point_width_factor``.
     """
+    from pxr import Gf
+
     started = time.perf_counter()
     summary = json.loads(Path(sequence_summary).read_text(encoding="utf-8"))
+    origin = json.loads(Path(align_summary).read_text(encoding="utf-8"))["origin"]
     times = [scan["time"] for scan in summary["scans"]]
     pairs = [PointPairs.from_arrays(read_npz(path)) for path in transports]
     segments = [read_npz(path, ["points", "segments"]) for path in segment_arrays]
@@ -107,12 +118,13 @@ def export_plant_animation(
             "sequence": sequence,
             "scans": scans,
             "upAxis": summary["up_axis"],
+            "localOrigin": Gf.Vec3d(*origin),
             "framesPerTimeUnit": float(frames_per_time_unit),
             "pointWidth": float(width),
         }
     }
     write_points_animation(
-        output_usd, samples, summary["up_axis"], settings["meters_per_unit"], layer_data
+        output_usd, samples, summary["up_axis"], settings["meters_per_unit"], layer_data, origin
     )
     write_json(
         output_summary,
@@ -131,6 +143,7 @@ def export_plant_animation(
             "point_width": width,
             "meters_per_unit": settings["meters_per_unit"],
             "up_axis": summary["up_axis"],
+            "local_origin": origin,
             "segment_colors": len(palette),
             "validation": "pxr.UsdValidation: no errors; every per-point array read back",
         },

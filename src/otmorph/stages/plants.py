@@ -12,7 +12,7 @@ from otmorph.errors import NumericalWarning
 from otmorph.io.artifacts import read_npz, write_json, write_npz
 from otmorph.io.images import write_png
 from otmorph.io.segmentation import segmentation_arrays, segmentation_from_arrays
-from otmorph.plants.align import align_pair, apply_transform
+from otmorph.plants.align import align_pair, apply_transform, local_origin
 from otmorph.plants.correspondence import correspond_with_settings
 from otmorph.plants.match import MATCH_KINDS
 from otmorph.plants.segment import segment_with_settings
@@ -33,9 +33,14 @@ def align_sequence(
 ) -> None:
     """Align every scan to its predecessor, into the first scan's frame.
 
-    Writes ``points_NNN`` (and ``labels_NNN`` where labelled) per scan to
-    ``output_arrays`` and, per scan, the 4 × 4 transform, fitness, RMSE and
-    whether ICP was accepted to ``output_summary``.
+    Points are stored as offsets from the sequence's local origin
+    (:func:`otmorph.plants.align.local_origin` of the first scan), so
+    georeferenced coordinates keep their precision in every later stage:
+    world = aligned + origin. Writes ``origin`` (3,) float64 and, per scan,
+    ``points_NNN`` (n, 3) float64 (and ``labels_NNN`` where labelled) to
+    ``output_arrays``; the origin and, per scan, the 4 × 4 transform (acting
+    on offsets from the origin), fitness, RMSE and whether ICP was accepted
+    to ``output_summary``.
     """
     if method not in ALIGN_METHODS:
         raise ValueError(f"method: expected one of {ALIGN_METHODS}, received {method!r}")
@@ -43,10 +48,14 @@ def align_sequence(
     progress = Progress("align scans", len(scan_arrays))
     arrays: dict[str, np.ndarray] = {}
     scans = []
-    previous = None
+    previous = origin = None
     for index, path in enumerate(scan_arrays):
         scan = read_npz(path)
-        points = scan["points"]
+        if origin is None:
+            origin = local_origin(scan["points"])
+            arrays["origin"] = origin
+            logger.info("local origin %s (world = aligned + origin)", origin.tolist())
+        points = scan["points"] - origin
         record = {
             "index": index,
             "transform": np.eye(4).tolist(),
@@ -80,7 +89,10 @@ def align_sequence(
         previous = points
         progress.step(index + 1, f"(fitness {record['fitness']}, rmse {record['rmse']})")
     write_npz(output_arrays, arrays)
-    write_json(output_summary, {"method": method, "up_axis": up_axis, "scans": scans})
+    write_json(
+        output_summary,
+        {"method": method, "up_axis": up_axis, "origin": origin.tolist(), "scans": scans},
+    )
 
 
 def segment_scan(

@@ -127,7 +127,8 @@ def write_frames(
 ) -> None:
     """The animation frames of a sequence: positions, colours and labels per frame.
 
-    Frame f gets ``positions_FFFF`` (k, 3) float32, ``colors_FFFF`` (k, 3)
+    Frame f gets ``positions_FFFF`` (k, 3) float64 (offsets from the
+    sequence's local origin, ``align.json``), ``colors_FFFF`` (k, 3)
     float32 in [0, 1] (the scans' colours blended along each pair, or the
     match's colour when the scans have none), ``labels_FFFF`` (k,) int64 (the
     match number) and ``opacity_FFFF`` (k,) float32 (1, falling to 0 over an
@@ -151,7 +152,7 @@ def write_frames(
         intervals.append({"interval": interval, "points": len(pairs)})
         for frame in (f for f in schedule if f.interval == interval):
             key = f"{frame.number:04d}"
-            arrays[f"positions_{key}"] = interpolate(pairs, frame.t).astype(np.float32)
+            arrays[f"positions_{key}"] = interpolate(pairs, frame.t)
             arrays[f"colors_{key}"] = ((1 - frame.t) * start_color + frame.t * end_color).astype(
                 np.float32
             )
