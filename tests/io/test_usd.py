@@ -100,3 +100,30 @@ def test_time_codes_must_increase(tmp_path, rng):
         write_points_animation(tmp_path / "a.usdc", samples[::-1])
     with pytest.raises(ValueError, match=r"usdc or \.usda"):
         write_points_animation(tmp_path / "a.abc", samples)
+
+
+@pytest.mark.parametrize("up_axis", ["z", "y"])
+def test_a_local_origin_goes_into_a_double_translate(tmp_path, rng, up_axis):
+    from otmorph.io.usd import read_world_points
+
+    origin = np.array([512345.2, 5412345.7, 210.3])
+    samples = _samples(rng)
+    path = tmp_path / "a.usdc"
+    write_points_animation(path, samples, up_axis=up_axis, origin=origin)
+    assert validate_usd(path) == []
+    stage = Usd.Stage.Open(str(path))
+    points = UsdGeom.Points(stage.GetPrimAtPath(POINTS_PRIM))
+    (operation,) = points.GetOrderedXformOps()
+    assert operation.GetOpType() == UsdGeom.XformOp.TypeTranslate
+    assert operation.GetPrecision() == UsdGeom.XformOp.PrecisionDouble
+    world = read_world_points(path, 10.0)
+    expected = samples[1].positions.astype(np.float64) + origin
+    if up_axis == "y":  # the root turns +Y onto +Z: (x, y, z) → (x, −z, y)
+        expected = expected[:, [0, 2, 1]] * [1, -1, 1]
+    np.testing.assert_allclose(world, expected, rtol=0, atol=1e-8)  # 2e-15 of 5e6
+
+
+def test_a_bad_origin_is_refused(tmp_path, rng):
+    with pytest.raises(ValueError, match="origin: expected 3 finite coordinates"):
+        write_points_animation(tmp_path / "a.usdc", _samples(rng), origin=[0.0, np.nan, 0.0])
+    assert not (tmp_path / "a.usdc").exists()

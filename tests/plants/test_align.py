@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from otmorph.errors import NumericalWarning
-from otmorph.plants.align import align_pair, apply_transform, base_anchor
+from otmorph.plants.align import align_pair, apply_transform, base_anchor, local_origin
 from otmorph.synthetic.plants import PlantModel, synthetic_scan
 
 TIMES = [0.0, 2.0, 3.0, 5.0]
@@ -93,3 +93,25 @@ def test_a_scan_in_other_units_is_rejected_not_crashed(model):
 def test_bad_input():
     with pytest.raises(ValueError, match=r"source: expected a non-empty \(n ≥ 3, 3\)"):
         align_pair(np.zeros((2, 3)), np.zeros((10, 3)))
+
+
+@pytest.mark.parametrize(
+    ("low", "high", "origin"),
+    [
+        ([-0.3, -0.4, 0.0], [0.3, 0.2, 1.2], [0.0, 0.0, 0.0]),  # around zero: nothing moves
+        (
+            [512345.03, 5412345.51, 210.09],
+            [512345.43, 5412345.91, 210.59],
+            [512345.2, 5412345.7, 210.3],
+        ),
+        ([0.1, 0.2, 0.0], [0.101, 0.2015, 0.002], [0.1, 0.2, 0.001]),  # a 2.6 mm plant
+        ([-7.8, -16.1, 0.1], [47.2, 9.7, 75.5], [10.0, 0.0, 30.0]),
+    ],
+)
+def test_local_origin_is_round_and_near_the_plant(low, high, origin):
+    points = np.array([low, high])
+    found = local_origin(points)
+    np.testing.assert_allclose(found, origin, rtol=0, atol=1e-9)
+    diagonal = np.linalg.norm(np.subtract(high, low))
+    assert np.all(np.abs(points - found) <= 1.5 * diagonal)
+    assert not np.any(np.signbit(found) & (found == 0))  # no negative zeros in artifacts

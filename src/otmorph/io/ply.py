@@ -233,7 +233,12 @@ def read_ply_vertices(path: str | Path) -> dict[str, np.ndarray]:
         :func:`read_ply`.
     """
     path = Path(path)
-    header = read_ply_header(path)
+    _check_vertex_element(path, read_ply_header(path))
+    _, elements = read_ply(path)
+    return elements["vertex"]
+
+
+def _check_vertex_element(path: Path, header: PlyHeader) -> None:
     vertex = header.element("vertex")
     if vertex is None:
         raise InputFileError(path, "PLY file has no 'vertex' element")
@@ -241,8 +246,6 @@ def read_ply_vertices(path: str | Path) -> dict[str, np.ndarray]:
         raise InputFileError(path, "PLY vertex element has list properties; expected scalars")
     if header.elements[0].name != "vertex":
         raise InputFileError(path, "PLY 'vertex' element must come first")
-    _, elements = read_ply(path)
-    return elements["vertex"]
 
 
 def read_ply_mesh(path: str | Path) -> PlyMesh:
@@ -255,8 +258,9 @@ def read_ply_mesh(path: str | Path) -> PlyMesh:
         vertices, or the errors of :func:`read_ply_vertices`.
     """
     path = Path(path)
-    vertices = read_ply_vertices(path)
+    _check_vertex_element(path, read_ply_header(path))
     header, elements = read_ply(path)
+    vertices = elements["vertex"]
     face = header.element("face")
     if face is None:
         raise InputFileError(path, "PLY file has no 'face' element; it is not a mesh")
