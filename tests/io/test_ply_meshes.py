@@ -30,6 +30,10 @@ def _grid(rows: int = 3, columns: int = 4, offset=(0.0, 0.0, 0.0)):
     return vertices, quads
 
 
+def _xyz(vertices, dtype=np.float32) -> dict[str, np.ndarray]:
+    return {axis: vertices[:, i].astype(dtype) for i, axis in enumerate("xyz")}
+
+
 def _blender_style(vertices, quads):
     """Blender's PLY export: quads kept, some split into triangles; normals, UVs, colours."""
     faces = []
@@ -37,9 +41,7 @@ def _blender_style(vertices, quads):
         faces += [quad] if index % 3 else [quad[:3], [quad[0], quad[2], quad[3]]]
     count = len(vertices)
     properties = {
-        "x": vertices[:, 0].astype(np.float32),
-        "y": vertices[:, 1].astype(np.float32),
-        "z": vertices[:, 2].astype(np.float32),
+        **_xyz(vertices),
         "nx": np.zeros(count, np.float32),
         "ny": np.zeros(count, np.float32),
         "nz": np.ones(count, np.float32),
@@ -85,9 +87,7 @@ def test_vcg_face_flags_after_the_index_list(tmp_path):
     faces = [quad[:3] for quad in quads] + [[q[0], q[2], q[3]] for q in quads]
     count = len(vertices)
     properties = {
-        "x": vertices[:, 0].astype(np.float32),
-        "y": vertices[:, 1].astype(np.float32),
-        "z": vertices[:, 2].astype(np.float32),
+        **_xyz(vertices),
         "flags": np.zeros(count, np.int32),
         "quality": np.ones(count, np.float32),
     }
@@ -120,7 +120,7 @@ def test_concave_polygon_is_covered_exactly(tmp_path):
     rotation = np.linalg.qr(np.random.default_rng(1).normal(size=(3, 3)))[0]
     flat = np.column_stack([_L_SHAPE, np.zeros(6)])
     vertices = flat @ rotation.T + [5.0, -2.0, 1.0]
-    properties = {axis: vertices[:, i] for i, axis in enumerate("xyz")}
+    properties = _xyz(vertices, np.float64)
     write_ply_mesh(tmp_path / "concave.ply", properties, [list(range(6))])
     scan = load_scan(tmp_path / "concave.ply", mesh_samples=3000, seed=0)
     local = (scan.points - [5.0, -2.0, 1.0]) @ rotation  # back into the L's plane
@@ -145,7 +145,7 @@ def test_ascii_mesh_with_polygons(tmp_path):
         [[0, 0, 0], [2, 0, 0], [3, 1, 0], [1, 2, 0], [-1, 1, 0], [2, -1, 0], [0, -1, 0]], float
     )
     faces = [[0, 1, 2, 3, 4], [0, 6, 5, 1], [4, 0, 6]]
-    properties = {axis: vertices[:, i].astype(np.float32) for i, axis in enumerate("xyz")}
+    properties = _xyz(vertices)
     properties["red"] = np.full(7, 200, np.uint8)
     properties["green"] = np.full(7, 100, np.uint8)
     properties["blue"] = np.full(7, 0, np.uint8)
@@ -165,7 +165,7 @@ def test_ascii_mesh_with_polygons(tmp_path):
 
 def _triangle_ply(tmp_path, faces, declared=None, encoding="binary_little_endian"):
     vertices = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], np.float32)
-    properties = {axis: vertices[:, i] for i, axis in enumerate("xyz")}
+    properties = _xyz(vertices)
     path = tmp_path / "bad.ply"
     write_ply_mesh(path, properties, faces, encoding=encoding)
     if declared is not None:

@@ -34,10 +34,15 @@ PLACEMENTS = {
 TIMES = (0.0, 1.0, 2.0)
 
 
-def _organs() -> list[Organ]:
-    organs = [Organ("stem", "stem", length=(4.0, 6.0), width=0.3, elevation=(1.57, 1.57))]
+DENSITY, NOISE = 25.0, 0.02
+FRAMES_PER_TIME_UNIT = 4
+
+
+def organs() -> list[Organ]:
+    """A stem with three wide leaves that lengthen, rise and turn (organ time = scan time / 2)."""
+    plant = [Organ("stem", "stem", length=(4.0, 6.0), width=0.3, elevation=(1.57, 1.57))]
     for index, azimuth in enumerate((0.3, 2.4, 4.5)):
-        organs.append(
+        plant.append(
             Organ(
                 f"leaf{index}",
                 "leaf",
@@ -49,18 +54,21 @@ def _organs() -> list[Organ]:
                 azimuth=(azimuth, azimuth + 0.3),
             )
         )
-    return organs
+    return plant
 
 
-@pytest.fixture(scope="module")
-def placed_run(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("georeferenced")
-    organs = _organs()
-    scans = [organ_scan(organs, t / 2, 25.0, 0.02, seed=index)[0] for index, t in enumerate(TIMES)]
+def write_placed_sequences(folder) -> tuple[dict, dict, float]:
+    """The plant's three scans, placed each way, as double PLY files and a user's config.
+
+    Returns the config's ``plants`` block, the placed points per (placement, scan)
+    and the scale from generator units to metres.
+    """
+    plant = organs()
+    scans = [organ_scan(plant, t / 2, DENSITY, NOISE, seed=i)[0] for i, t in enumerate(TIMES)]
     scale = SIZE / np.linalg.norm(np.ptp(np.concatenate(scans), axis=0))
     plants, inputs = {}, {}
     for name, (shrink, offset) in PLACEMENTS.items():
-        (folder / name).mkdir()
+        (folder / name).mkdir(exist_ok=True)
         entries = []
         for index, points in enumerate(scans):
             placed = points * scale * shrink + offset
@@ -68,7 +76,18 @@ def placed_run(tmp_path_factory):
             write_ply(folder / path, {axis: placed[:, i] for i, axis in enumerate("xyz")})
             entries.append({"path": path, "time": TIMES[index]})
             inputs[name, index] = placed
-        plants[name] = {"align": "none", "frames_per_time_unit": 4, "scans": entries}
+        plants[name] = {
+            "align": "none",
+            "frames_per_time_unit": FRAMES_PER_TIME_UNIT,
+            "scans": entries,
+        }
+    return plants, inputs, scale
+
+
+@pytest.fixture(scope="module")
+def placed_run(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("georeferenced")
+    plants, inputs, _ = write_placed_sequences(folder)
     (folder / "my.yaml").write_text(yaml.safe_dump({"plants": plants}))
     targets = [f"results/plants/{name}/animation.usdc" for name in PLACEMENTS]
     for name in ("local", "utm"):
