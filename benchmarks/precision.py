@@ -49,8 +49,9 @@ def main(work: Path) -> None:
     plants, _, scale = write_placed_sequences(work)
     (work / "precision.yaml").write_text(yaml.safe_dump({"plants": plants}))
     targets = [f"results/plants/{name}/animation.usdc" for name in PLACEMENTS]
-    command = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile")]
-    command += ["--cores", "2", "--quiet", *targets, "--configfile", "precision.yaml"]
+    # targets first: after --configfile or --quiet, Snakemake reads them as those options' values
+    command = [sys.executable, "-m", "snakemake", *targets, "--snakefile", str(ROOT / "Snakefile")]
+    command += ["--cores", "2", "--configfile", "precision.yaml", "--quiet"]
     subprocess.run(command, cwd=work, check=True)
     plant = organs()
     last = int(TIMES[-1] * FRAMES_PER_TIME_UNIT)
