@@ -388,10 +388,16 @@ def _load_e57(path: Path, mesh_samples: int, seed: int) -> _Raw:
 
     try:
         file = pye57.E57(str(path))
-        scans = [
-            file.read_scan(index, colors=_e57_has_colors(file, index), ignore_missing_fields=True)
-            for index in range(file.scan_count)
-        ]
+        try:
+            # read_scan places each scan by its pose and turns spherical coordinates cartesian
+            scans = [
+                file.read_scan(
+                    index, colors=_e57_has_colors(file, index), ignore_missing_fields=True
+                )
+                for index in range(file.scan_count)
+            ]
+        finally:
+            file.close()
     except Exception as error:  # libE57Format raises its own types for corrupt files
         raise InputFileError(
             path, f"not a readable E57 file ({type(error).__name__}: {error})"
