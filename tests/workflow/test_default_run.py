@@ -423,7 +423,7 @@ def test_frames_show_every_scan_at_its_time(default_run):
             positions = frames[f"positions_{frame['frame']:04d}"]
             assert len(positions) == frame["points"]
             scan = read_npz(default_run / f"results/plants/{sequence}/segment/scan_{index:03d}.npz")
-            expected = _unique_rows(scan["points"].astype(np.float32))
+            expected = _unique_rows(scan["points"])  # frames keep float64
             shown = _unique_rows(positions)
             if index < len(times) - 1:
                 np.testing.assert_array_equal(shown, expected)
@@ -433,7 +433,7 @@ def test_frames_show_every_scan_at_its_time(default_run):
                     default_run
                     / f"results/plants/{sequence}/transport/{index - 1:03d}_{index:03d}.npz"
                 )
-                virtual = last["end"][last["target_point"] < 0].astype(np.float32)
+                virtual = last["end"][last["target_point"] < 0]
                 extra = {tuple(row) for row in shown} - {tuple(row) for row in expected}
                 assert {tuple(row) for row in expected} <= {tuple(row) for row in shown}
                 assert extra <= {tuple(row) for row in virtual}
