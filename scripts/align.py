@@ -11,6 +11,8 @@ run_logged(
     up_axis=snakemake.params.up_axis,
     method=snakemake.params.method,
     seed=snakemake.params.seed,
+    on_failure=snakemake.params.on_failure,
+    sequence_summary=snakemake.input.sequence,
     output_arrays=snakemake.output.arrays,
     output_summary=snakemake.output.summary,
 )

@@ -34,6 +34,21 @@ def checked_points(points, name: str, minimum: int = 1, dimensions: int | None =
     return points
 
 
+def random_subsample(points: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """At most ``count`` rows of ``points``, drawn without replacement, in their order.
+
+    Parameters
+    ----------
+    points : (n, d) array
+    count : int
+    rng : numpy.random.Generator
+        Seeded by the caller; not drawn from when ``n ≤ count``.
+    """
+    if len(points) <= count:
+        return points
+    return points[np.sort(rng.choice(len(points), count, replace=False))]
+
+
 def product_without_blas(values: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """``values @ matrix`` for a small inner dimension, written out term by term.
 

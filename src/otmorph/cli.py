@@ -260,6 +260,8 @@ def _align(arguments):
         "seed": arguments.seed,
         "output_arrays": arguments.output_arrays,
         "output_summary": arguments.output_summary,
+        "on_failure": arguments.on_failure,
+        "sequence_summary": arguments.sequence_summary,
     }
 
 
@@ -485,6 +487,15 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("scans", nargs="+", help="ingested scan .npz files in time order")
     command.add_argument("--up-axis", choices=UP_AXES, default="z")
     command.add_argument("--method", choices=("icp", "none"), default="icp")
+    command.add_argument(
+        "--on-failure",
+        choices=("error", "warn"),
+        default="error",
+        help="a scan no route aligns: stop (error) or keep the base-anchor translation (warn)",
+    )
+    command.add_argument(
+        "--sequence-summary", help="ingest sequence.json (its sources name the scans in messages)"
+    )
     command.add_argument("--seed", type=int, default=0)
     command.add_argument("--output-arrays", required=True, help="aligned .npz to write")
     command.add_argument("--output-summary", required=True, help=".json to write")

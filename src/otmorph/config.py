@@ -32,6 +32,19 @@ def synthetic_paint_path(directory: str, paint: str) -> str:
     return f"{directory}/paints/{paint}"
 
 
+def align_settings(value: str | dict[str, Any]) -> dict[str, str]:
+    """A sequence's validated ``align`` entry as ``{"method", "on_failure"}``.
+
+    The config may give the method alone (``align: icp``) or the object; the
+    defaults are the schema's.
+    """
+    schema = load_schema()["properties"]["plants"]["additionalProperties"]["properties"]
+    (branch,) = [entry for entry in schema["align"]["oneOf"] if entry["type"] == "object"]
+    settings = {name: entry["default"] for name, entry in branch["properties"].items()}
+    settings.update({"method": value} if isinstance(value, str) else value)
+    return settings
+
+
 def load_schema() -> dict[str, Any]:
     if not SCHEMA_PATH.is_file():
         raise FileNotFoundError(
@@ -62,10 +75,30 @@ def validate_config(config: dict[str, Any]) -> dict[str, Any]:
     validator = _validator_with_defaults(jsonschema.Draft202012Validator)(schema)
     errors = sorted(validator.iter_errors(config), key=lambda error: list(error.absolute_path))
     if errors:
-        error = errors[0]
+        error = _most_relevant(errors[0])
         key = ".".join(str(part) for part in error.absolute_path) or "(top level)"
         raise ConfigError(key, error.message)
     return config
+
+
+def _most_relevant(error: jsonschema.ValidationError) -> jsonschema.ValidationError:
+    """For a value that may take several forms (``oneOf``), the error of the form it has.
+
+    ``align: {on_failure: maybe}`` is reported as "'maybe' is not one of ['error',
+    'warn']" at ``...align.on_failure``, not as "not valid under any of the given
+    schemas".
+    """
+    checker = jsonschema.Draft202012Validator.TYPE_CHECKER
+    while error.validator in ("oneOf", "anyOf") and error.context:
+        branches = error.validator_value
+
+        def same_form(suberror, branches=branches, instance=error.instance) -> bool:
+            kind = branches[suberror.relative_schema_path[0]].get("type")
+            return kind is None or checker.is_type(instance, kind)
+
+        candidates = [suberror for suberror in error.context if same_form(suberror)]
+        error = jsonschema.exceptions.best_match(candidates or error.context)
+    return error
 
 
 def check_config(config: dict[str, Any]) -> None:

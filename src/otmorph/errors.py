@@ -30,5 +30,12 @@ class ConfigError(OtmorphError):
         super().__init__(f"config key '{key}': {problem}")
 
 
+class AlignmentError(OtmorphError):
+    """No alignment of a scan onto its predecessor reaches the acceptance figures.
+
+    The message names both scans and gives the best candidate's figures.
+    """
+
+
 class NumericalWarning(UserWarning):
     """Numerical trouble (non-convergence, degenerate data); the message gives the figures."""

@@ -68,7 +68,8 @@ def test_divergent_result_is_rejected_with_figures(model):
         result = align_pair(blob, target)
     assert not result.accepted
     messages = [str(w.message) for w in caught if issubclass(w.category, NumericalWarning)]
-    assert messages and "ICP rejected: fitness" in messages[0] and "RMSE" in messages[0]
+    assert messages and "ICP rejected on every route (up-axis turns, global search)" in messages[0]
+    assert "fitness" in messages[0] and "coverage" in messages[0] and "RMSE" in messages[0]
     # the fallback moves the blob's base onto the plant's base (same band for both)
     band = 0.05 * np.ptp(target[:, 2])
     np.testing.assert_allclose(
@@ -115,3 +116,65 @@ def test_local_origin_is_round_and_near_the_plant(low, high, origin):
     diagonal = np.linalg.norm(np.subtract(high, low))
     assert np.all(np.abs(points - found) <= 1.5 * diagonal)
     assert not np.any(np.signbit(found) & (found == 0))  # no negative zeros in artifacts
+
+
+def _motions(count, seed):
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(seed)
+    rotations = Rotation.random(count, random_state=rng).as_matrix()
+    return [(rotation, rng.normal(0.0, 500.0, 3)) for rotation in rotations]  # mm
+
+
+# Measured 16 of 16 within 2.3° and 1.7 mm (plants about 100 mm tall); the test allows one miss.
+RANDOM_MOTION_CASES = [(seed, pair) for seed in (1, 2, 3, 4) for pair in ((1, 2), (2, 3))]
+
+
+def test_random_rigid_motions_with_growth_are_undone():
+    recovered = []
+    for case, (seed, (earlier_index, later_index)) in enumerate(RANDOM_MOTION_CASES):
+        plant = PlantModel(TIMES, preset="ci", seed=seed)
+        earlier = synthetic_scan(plant, earlier_index).points
+        later = synthetic_scan(plant, later_index).points  # grown: new organs, longer ones
+        for rotation, shift in _motions(2, seed=100 + case):
+            result = align_pair(later @ rotation.T + shift, earlier)
+            angle = _rotation_error_deg(result.transform[:3, :3] @ rotation)
+            back = apply_transform(later @ rotation.T + shift, result.transform)
+            offset = np.linalg.norm(back - later, axis=1).mean()
+            recovered.append(result.accepted and angle < 3.0 and offset < 3.0)
+    assert sum(recovered) >= len(recovered) - 1, recovered
+
+
+def test_a_tilted_turn_is_found_by_the_global_search(model):
+    # the case: 120° about a tilted axis and 0.7 m away; the up-axis turns cannot
+    earlier, later = synthetic_scan(model, 1).points, synthetic_scan(model, 2).points
+    axis = np.array([1.0, 0.5, 1.0]) / 1.5
+    from scipy.spatial.transform import Rotation
+
+    rotation = Rotation.from_rotvec(axis * np.radians(120)).as_matrix()
+    moved = later @ rotation.T + [500.0, 400.0, 300.0]
+    turns_only = align_pair(moved, earlier, global_search=False)
+    result = align_pair(moved, earlier)
+    assert result.accepted and result.route == "global search"
+    assert _rotation_error_deg(result.transform[:3, :3] @ rotation) < 3.0
+    assert _rotation_error_deg(turns_only.transform[:3, :3] @ rotation) > 30.0
+    assert result.starts > turns_only.starts == 8
+
+
+def test_scans_in_one_frame_keep_the_up_axis_route(model):
+    earlier, later = synthetic_scan(model, 1).points, synthetic_scan(model, 2).points
+    result = align_pair(later @ _turn(45).T + [100.0, 0.0, 0.0], earlier)
+    assert result.accepted and result.route == "up-axis turns"  # the global search ties
+    assert _rotation_error_deg(result.transform[:3, :3] @ _turn(45)) < 3.0
+
+
+def test_no_rigid_motion_lays_a_ball_on_a_plant(model):
+    plant = synthetic_scan(model, 2).points
+    ball = np.random.default_rng(3).normal(size=(2000, 3))
+    ball = 50.0 * ball / np.linalg.norm(ball, axis=1, keepdims=True) + [0, 0, 50]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = align_pair(ball, plant)
+    assert not result.accepted
+    assert 0.5 * (result.fitness + result.coverage) < 0.5
+    assert any("ICP rejected on every route" in str(w.message) for w in caught)

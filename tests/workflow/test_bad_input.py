@@ -57,6 +57,7 @@ class ScanCase:
     stage: str = "ingest_scan"  # which rule refuses it
     check: Callable[[Path], None] | None = None
     labels: str = "none"
+    align: str | dict = "none"  # most cases are about reading files, not aligning random clouds
 
 
 def _text(name: str, content: str) -> Callable:
@@ -129,6 +130,28 @@ def _check_faceless_ply(sequence: Path) -> None:
     # a PLY with an empty face element is a point cloud: its vertices are the scan
     assert read_json(sequence / "ingest/scan_001.json")["points"] == POINTS
     assert (sequence / "animation.usdc").is_file()
+
+
+def _stem_then_ball(sequence: Path, rng, first) -> str:
+    # not one plant: a thin upright stem, then a ball; no rigid motion lays one on the other
+    heights = rng.uniform(0.0, 2.0, (POINTS, 1))
+    stem = np.column_stack([rng.normal(0, 0.02, (POINTS, 2)), heights])
+    np.savetxt(sequence / "0.xyz", stem)
+    ball = rng.normal(size=(POINTS, 3))
+    np.savetxt(sequence / "1.xyz", ball / np.linalg.norm(ball, axis=1, keepdims=True) + [0, 0, 1])
+    return "1.xyz"
+
+
+def _check_alignment_warned(sequence: Path) -> None:
+    # align.on_failure: warn goes on, and says so in the artifact and the USD
+    from pxr import Usd
+
+    (_, second) = read_json(sequence / "align/align.json")["scans"]
+    assert not second["accepted"] and second["route"] in ("up-axis turns", "global search")
+    assert second["warning"].startswith("ICP rejected on every route")
+    stage = Usd.Stage.Open(str(sequence / "animation.usdc"))
+    warned = stage.GetRootLayer().customLayerData["otmorph"]["alignmentWarnings"]
+    assert warned == {"001": second["warning"]}
 
 
 def _mesh_faces(name: str, faces: list[list[int]], declared: int | None = None) -> Callable:
@@ -217,7 +240,20 @@ SCAN_CASES: dict[str, ScanCase] = {
         _points("1.xyz", lambda rng, first: first), None, check=_check_identical
     ),
     "far_apart": ScanCase(
-        _points("1.xyz", lambda rng, first: _cloud(rng) + 1e4), None, check=_check_far_apart
+        _points("1.xyz", lambda rng, first: _cloud(rng) + 1e4),
+        None,
+        check=_check_far_apart,
+        align={"on_failure": "warn"},  # two random clouds: aligned or not, brought together
+    ),
+    "not_one_plant": ScanCase(
+        _stem_then_ball,
+        "cannot be aligned onto scan 0 (scans/not_one_plant/0.xyz): ICP rejected on every "
+        "route (up-axis turns, global search)",
+        stage="align",
+        align="icp",
+    ),
+    "not_one_plant_warned": ScanCase(
+        _stem_then_ball, None, check=_check_alignment_warned, align={"on_failure": "warn"}
     ),
     "one_label": ScanCase(_labelled, None, check=_check_one_label, labels="column"),
     "ply_without_faces": ScanCase(_bytes("1.ply", _faceless_ply), None, check=_check_faceless_ply),
@@ -377,10 +413,12 @@ def _valid_project(folder: Path) -> dict:
     return {
         "plants": {
             "good": {
+                # two random clouds: ICP may or may not take them, either way the run goes on
+                "align": {"on_failure": "warn"},
                 "scans": [
                     {"path": "good/0.xyz", "time": 0.0},
                     {"path": "good/1.xyz", "time": 1.0},
-                ]
+                ],
             }
         },
         "paints": {name: {"path": f"paints/{name}"} for name in VALID_PAINTS},
@@ -401,6 +439,7 @@ def _add_cases(folder: Path, config: dict) -> dict[str, str]:
         files[name] = f"scans/{name}/{second}"
         config["plants"][name] = {
             "labels": case.labels,
+            "align": case.align,
             "scans": [
                 {"path": f"scans/{name}/0.xyz", "time": 0.0},
                 {"path": files[name], "time": 1.0},
@@ -494,8 +533,17 @@ def _assert_refused(output: str, message: str, log: Path, outputs: list[Path]) -
     assert not left
 
 
+_STAGE_LOGS = {
+    "ingest_scan": "ingest/scan_001.log",
+    "ingest_sequence": "ingest/sequence.log",
+    "align": "align.log",
+}
+
+
 def _scan_outputs(stage: str) -> list[str]:
-    outputs = ["ingest/sequence.json", "align/aligned.npz", "align/align.json"]
+    outputs = ["align/aligned.npz", "align/align.json", "segment/scan_000.npz"]
+    if stage != "align":
+        outputs.append("ingest/sequence.json")
     if stage == "ingest_scan":
         outputs += ["ingest/scan_001.npz", "ingest/scan_001.json"]
     return outputs
@@ -509,7 +557,7 @@ def test_scan_case(catalogue, case):
     if scan_case.message is None:
         scan_case.check(sequence)
         return
-    log = "ingest/scan_001.log" if scan_case.stage == "ingest_scan" else "ingest/sequence.log"
+    log = _STAGE_LOGS[scan_case.stage]
     _assert_refused(
         output,
         f"{files[case]}: {scan_case.message}",

@@ -31,13 +31,15 @@ def test_own_config_in_an_empty_folder(tmp_path, rng):
     config = {
         "plants": {
             "mine": {
+                "align": "none",  # random clouds, not one plant: nothing to register
                 "scans": [
                     {"path": "scans/day1.xyz", "time": 1.0},
                     {"path": "scans/day2.ply", "time": 4.0},
-                ]
+                ],
             },
             "parted": {
                 "labels": "parts",
+                "align": "none",
                 "up_axis": "y",
                 "scans": [{"path": "scans/day3", "time": 0.0}, {"path": "scans/day4", "time": 1.0}],
             },

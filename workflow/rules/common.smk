@@ -113,6 +113,17 @@ def sequence_setting(name):
     return setting
 
 
+def align_setting(name):
+    """An input function: the sequence's ``align`` entry (either form) as its ``name`` setting."""
+
+    def setting(wildcards):
+        return otmorph_config.align_settings(
+            config["plants"][wildcards.sequence]["align"]
+        )[name]
+
+    return setting
+
+
 def synthetic_plant_times(wildcards):
     return [
         scan["time"] for scan in config["plants"][wildcards.synthetic_sequence]["scans"]

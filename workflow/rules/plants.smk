@@ -62,7 +62,8 @@ rule align:
         runtime=30,
     params:
         up_axis=sequence_setting("up_axis"),
-        method=sequence_setting("align"),
+        method=align_setting("method"),
+        on_failure=align_setting("on_failure"),
         seed=config["seed"],
     script:
         "../../scripts/align.py"

@@ -96,10 +96,24 @@ properties:
           minimum: 1
           default: 20000
         align:
-          description: icp (coarse ICP of each scan to its predecessor, thesis 4.3.1) or none (already registered).
-          type: string
-          enum: [icp, none]
+          description: "How each scan is brought into the first scan's frame: icp (shorthand for {method: icp}), none (already registered), or the object."
           default: icp
+          oneOf:
+            - type: string
+              enum: [icp, none]
+            - type: object
+              additionalProperties: false
+              properties:
+                method:
+                  description: icp (each scan registered to its predecessor, thesis 4.3.1, with turns about the up axis and a search over every rotation for scans from independent sessions) or none (already registered).
+                  type: string
+                  enum: [icp, none]
+                  default: icp
+                on_failure:
+                  description: error (a scan no route aligns stops the run, naming the scans and the figures) or warn (go on with the base-anchor translation; the warning goes to align.json, the log and the USD).
+                  type: string
+                  enum: [error, warn]
+                  default: error
         segment:
           description: Hierarchical segmentation (thesis 4.3.2).
           type: object

@@ -36,9 +36,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from otmorph.arrays import checked_points
+from otmorph.arrays import checked_points, random_subsample
 from otmorph.errors import NumericalWarning
 from otmorph.plants.axes import up_index
+from otmorph.plants.rotation_search import coverages, search_rotation
+
+ROUTES = ("given frame", "up-axis turns", "global search")
 
 
 @dataclass(frozen=True)
@@ -56,7 +59,15 @@ class AlignmentResult:
     accepted : bool
         False when ICP was rejected and the anchor-only transform is used.
     start_angle_deg : float
-        The start turn about the up axis that won.
+        The start turn about the up axis that won (0 for the global search).
+    coverage : float
+        Share of the target's points with a correspondence of the aligned scan
+        within ``max_distance`` (growth lowers the fitness, decay this).
+    route : str
+        One of :data:`ROUTES`: how the transform was found (for a rejected
+        result, the route of the best figures).
+    starts : int
+        ICP starts tried.
     """
 
     transform: np.ndarray
@@ -64,6 +75,9 @@ class AlignmentResult:
     rmse: float
     accepted: bool
     start_angle_deg: float
+    coverage: float = 1.0
+    route: str = "given frame"
+    starts: int = 0
 
 
 def local_origin(points: np.ndarray) -> np.ndarray:
@@ -129,8 +143,23 @@ def align_pair(
     max_rmse_fraction: float = 0.035,
     icp_points: int = 20000,
     seed: int = 0,
+    global_search: bool = True,
 ) -> AlignmentResult:
     """Register ``source`` onto ``target`` by ICP with a robust start.
+
+    Two routes, and the one whose result overlaps the target more wins (the
+    first on a tie to 10⁻³): ``up-axis turns`` (the base anchors together,
+    ``start_angles`` turns about the up axis: scans in one frame up to a turn
+    and a shift) and ``global search``
+    (:func:`otmorph.plants.rotation_search.search_rotation`: any rotation
+    about any axis, for scans from independent sessions). Each ends with ICP
+    on ``icp_points``, the Kabsch polish and the height re-anchoring. The
+    result is accepted when the mean of its fitness and its coverage (growth
+    lowers the one, decay the other, a misfit both) reaches ``min_fitness``
+    and its RMSE stays
+    within ``max_rmse_fraction`` of the diagonal; when no route's is, the
+    base-anchor translation is returned, not accepted, with the best route's
+    figures and a :class:`~otmorph.errors.NumericalWarning`.
 
     Parameters
     ----------
@@ -139,6 +168,7 @@ def align_pair(
     target : (m, 3) float64
         Its predecessor, already in the first scan's frame.
     up_axis : {"x", "y", "z"}
+        The target's up axis.
     start_angles : int
         Number of equally spaced start turns about the up axis.
     max_distance_fraction : float
@@ -147,12 +177,15 @@ def align_pair(
         Acceptance thresholds (RMSE as a fraction of the diagonal). The inlier
         RMSE can never exceed the correspondence distance (5 % of the
         diagonal); a grown plant aligned well sits near 2–3 %, a diverged one
-        shows as low fitness or an RMSE near the cut-off.
+        shows as low fitness and coverage or an RMSE near the cut-off.
     icp_points : int
         ICP runs on at most this many points of each cloud (seeded subsample);
         the polish uses all points.
     seed : int
-        Seed of the subsample.
+        Seed of the subsamples and of the search's rotations.
+    global_search : bool
+        Also try the rotation search (else the up-axis turns alone, as scans
+        sharing a frame up to a turn need).
     """
     import open3d as o3d
 
@@ -168,15 +201,98 @@ def align_pair(
     anchor_source = base_anchor(source, up_axis, band)
     anchor_target = base_anchor(target, up_axis, band)
     rng = np.random.default_rng(seed)
-    source_cloud = o3d.geometry.PointCloud(
-        o3d.utility.Vector3dVector(_subsample(source, icp_points, rng))
+    clouds = [
+        o3d.geometry.PointCloud(
+            o3d.utility.Vector3dVector(random_subsample(cloud, icp_points, rng))
+        )
+        for cloud in (source, target)
+    ]
+
+    def accepted(candidate: _Candidate) -> bool:
+        return candidate.overlap >= min_fitness and candidate.rmse <= max_rmse_fraction * diagonal
+
+    def refined(starts, route: str, searched: int) -> _Candidate:
+        icp_transform, index = _best_icp(clouds, starts, max_distance, diagonal)
+        transform, _, _ = _polish(source, target, icp_transform, max_distance)
+        # Growth biases ICP's translation (a taller plant slides down into the shorter one);
+        # the base, where the stem leaves the pot, barely changes: trust ICP's rotation, the
+        # anchor's shift.
+        up = up_index(up_axis)
+        aligned_bottom = base_anchor(apply_transform(source, transform), up_axis, band)[up]
+        transform[up, 3] += anchor_target[up] - aligned_bottom
+        _, fitness, rmse = _polish(source, target, transform, max_distance, refit=False)
+        _, coverage = coverages(apply_transform(source, transform), target, max_distance)
+        return _Candidate(transform, fitness, coverage, rmse, route, index, searched)
+
+    angles = np.arange(start_angles) * 360.0 / start_angles
+    starts = [_turn_about(anchor_source, anchor_target, np.radians(a), up_axis) for a in angles]
+    tried = [refined(starts, "up-axis turns", len(starts))]
+    if global_search:
+        # always: an upside-down plant can pass the acceptance figures (overlap 0.5-0.6
+        # measured where the right alignment reaches 0.7-0.95), only a comparison tells
+        found = search_rotation(source, target, max_distance, seed=seed)
+        tried.append(refined([found.transform], "global search", len(starts) + found.candidates))
+    # the up-axis turns win ties: the user's frame, where it works
+    best = max(tried, key=lambda c: (round(c.overlap, 3), c.route == "up-axis turns"))
+    if accepted(best):
+        angle = float(angles[best.start]) if best.route == "up-axis turns" else 0.0
+        return AlignmentResult(
+            best.transform,
+            best.fitness,
+            best.rmse,
+            True,
+            angle,
+            best.coverage,
+            best.route,
+            tried[-1].searched,
+        )
+    anchor_only = _turn_about(anchor_source, anchor_target, 0.0, up_axis)
+    _, anchor_fitness, _ = _polish(source, target, anchor_only, max_distance, refit=False)
+    routes = ", ".join(candidate.route for candidate in tried)
+    warnings.warn(
+        f"ICP rejected on every route ({routes}): the best, by {best.route}, has fitness "
+        f"{best.fitness:.3f} and coverage {best.coverage:.3f} (need a mean ≥ {min_fitness}), "
+        f"RMSE {best.rmse:.4g} (need ≤ {max_rmse_fraction * diagonal:.4g} = "
+        f"{max_rmse_fraction} × diagonal {diagonal:.4g}); using the base-anchor translation "
+        f"(fitness {anchor_fitness:.3f})",
+        NumericalWarning,
+        stacklevel=2,
     )
-    target_cloud = o3d.geometry.PointCloud(
-        o3d.utility.Vector3dVector(_subsample(target, icp_points, rng))
+    return AlignmentResult(
+        anchor_only,
+        best.fitness,
+        best.rmse,
+        False,
+        0.0,
+        best.coverage,
+        best.route,
+        tried[-1].searched,
     )
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    transform: np.ndarray
+    fitness: float
+    coverage: float
+    rmse: float
+    route: str
+    start: int  # index of the winning start
+    searched: int  # starts tried up to this route
+
+    @property
+    def overlap(self) -> float:
+        """Mean of fitness and coverage: growth lowers one, decay the other, a misfit both."""
+        return 0.5 * (self.fitness + self.coverage)
+
+
+def _best_icp(clouds, starts, max_distance, diagonal) -> tuple[np.ndarray, int]:
+    """ICP (open3d, point to point) from each start; the best by fitness, then RMSE."""
+    import open3d as o3d
+
+    source_cloud, target_cloud = clouds
     best = None
-    for angle in np.arange(start_angles) * 360.0 / start_angles:
-        start = _turn_about(anchor_source, anchor_target, np.radians(angle), up_axis)
+    for index, start in enumerate(starts):
         result = o3d.pipelines.registration.registration_icp(
             source_cloud,
             target_cloud,
@@ -187,34 +303,8 @@ def align_pair(
         )
         key = (round(result.fitness, 6), -round(result.inlier_rmse / diagonal, 9))
         if best is None or key > best[0]:
-            best = (key, np.array(result.transformation), float(angle))  # a writable copy
-    _, icp_transform, angle = best
-    transform, _, _ = _polish(source, target, icp_transform, max_distance)
-    # Growth biases ICP's translation (a taller plant slides down into the shorter one); the
-    # base, where the stem leaves the pot, barely changes: trust ICP's rotation, the anchor's shift.
-    up = up_index(up_axis)
-    aligned_bottom = base_anchor(apply_transform(source, transform), up_axis, band)[up]
-    transform[up, 3] += anchor_target[up] - aligned_bottom
-    _, fitness, rmse = _polish(source, target, transform, max_distance, refit=False)
-    accepted = fitness >= min_fitness and rmse <= max_rmse_fraction * diagonal
-    if not accepted:
-        anchor_only = _turn_about(anchor_source, anchor_target, 0.0, up_axis)
-        _, anchor_fitness, _ = _polish(source, target, anchor_only, max_distance, refit=False)
-        warnings.warn(
-            f"ICP rejected: fitness {fitness:.3f} (need ≥ {min_fitness}), RMSE {rmse:.4g} "
-            f"(need ≤ {max_rmse_fraction * diagonal:.4g} = {max_rmse_fraction} × diagonal "
-            f"{diagonal:.4g}); using the base-anchor translation (fitness {anchor_fitness:.3f})",
-            NumericalWarning,
-            stacklevel=2,
-        )
-        return AlignmentResult(anchor_only, fitness, rmse, False, 0.0)
-    return AlignmentResult(transform, fitness, rmse, True, angle)
-
-
-def _subsample(points, count, rng) -> np.ndarray:
-    if len(points) <= count:
-        return points
-    return points[np.sort(rng.choice(len(points), count, replace=False))]
+            best = (key, np.array(result.transformation), index)  # a writable copy
+    return best[1], best[2]
 
 
 def _turn_about(anchor_source, anchor_target, angle, up_axis) -> np.ndarray:

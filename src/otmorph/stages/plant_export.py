@@ -53,7 +53,9 @@ def export_plant_animation(
     Parameters
     ----------
     align_summary : path
-        The align stage's ``align.json`` (its ``origin``).
+        The align stage's ``align.json``: its ``origin``, and the warnings of
+        scans it could not align (``align.on_failure: warn``), which go into
+        the USD's ``customLayerData["otmorph"]["alignmentWarnings"]``.
     settings : dict
         ``meters_per_unit`` and ``point_width_factor``.
     """
@@ -61,7 +63,14 @@ def export_plant_animation(
 
     started = time.perf_counter()
     summary = json.loads(Path(sequence_summary).read_text(encoding="utf-8"))
-    origin = json.loads(Path(align_summary).read_text(encoding="utf-8"))["origin"]
+    alignment = json.loads(Path(align_summary).read_text(encoding="utf-8"))
+    origin = alignment["origin"]
+    # scans kept unaligned under align.on_failure: warn, with why
+    alignment_warnings = {
+        f"{scan['index']:03d}": scan["warning"]
+        for scan in alignment["scans"]
+        if scan.get("warning") and not scan.get("accepted", True)
+    }
     times = [scan["time"] for scan in summary["scans"]]
     pairs = [PointPairs.from_arrays(read_npz(path)) for path in transports]
     segments = [read_npz(path, ["points", "segments"]) for path in segment_arrays]
@@ -119,6 +128,7 @@ def export_plant_animation(
             "scans": scans,
             "upAxis": summary["up_axis"],
             "localOrigin": Gf.Vec3d(*origin),
+            **({"alignmentWarnings": alignment_warnings} if alignment_warnings else {}),
             "framesPerTimeUnit": float(frames_per_time_unit),
             "pointWidth": float(width),
         }
@@ -144,6 +154,7 @@ def export_plant_animation(
             "meters_per_unit": settings["meters_per_unit"],
             "up_axis": summary["up_axis"],
             "local_origin": origin,
+            "alignment_warnings": alignment_warnings,
             "segment_colors": len(palette),
             "validation": "pxr.UsdValidation: no errors; every per-point array read back",
         },

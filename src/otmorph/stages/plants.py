@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from otmorph.errors import NumericalWarning
-from otmorph.io.artifacts import read_npz, write_json, write_npz
+from otmorph.errors import AlignmentError, NumericalWarning
+from otmorph.io.artifacts import read_json, read_npz, write_json, write_npz
 from otmorph.io.images import write_png
 from otmorph.io.segmentation import segmentation_arrays, segmentation_from_arrays
 from otmorph.plants.align import align_pair, apply_transform, local_origin
@@ -21,6 +21,7 @@ from otmorph.render.segmentation_figure import segmentation_figure
 from otmorph.stages.logs import Progress, stage_logger
 
 ALIGN_METHODS = ("icp", "none")
+ALIGN_FAILURE_MODES = ("error", "warn")
 
 
 def align_sequence(
@@ -30,8 +31,19 @@ def align_sequence(
     seed: int,
     output_arrays: str | Path,
     output_summary: str | Path,
+    on_failure: str = "error",
+    sequence_summary: str | Path | None = None,
 ) -> None:
     """Align every scan to its predecessor, into the first scan's frame.
+
+    With ``method="icp"`` each later scan goes through
+    :func:`otmorph.plants.align.align_pair` (turns about the up axis, and a
+    search over every rotation for scans from independent sessions). A scan
+    that no route aligns stops the stage with an
+    :class:`~otmorph.errors.AlignmentError` naming both scans and the best
+    figures, and nothing is written; with ``on_failure="warn"`` it keeps the
+    base-anchor translation and the warning goes to the log, the summary and
+    (through it) the USD's custom data.
 
     Points are stored as offsets from the sequence's local origin
     (:func:`otmorph.plants.align.local_origin` of the first scan), so
@@ -40,10 +52,25 @@ def align_sequence(
     ``points_NNN`` (n, 3) float64 (and ``labels_NNN`` where labelled) to
     ``output_arrays``; the origin and, per scan, the 4 × 4 transform (acting
     on offsets from the origin), fitness, RMSE and whether ICP was accepted
-    to ``output_summary``.
+    to ``output_summary``, with the ``route`` that aligned it (one of
+    :data:`otmorph.plants.align.ROUTES`) and its ``coverage``.
+
+    Parameters
+    ----------
+    on_failure : {"error", "warn"}
+    sequence_summary : path, optional
+        The ingest stage's ``sequence.json``: its scan sources name the scans
+        in messages (else the array files do).
     """
     if method not in ALIGN_METHODS:
         raise ValueError(f"method: expected one of {ALIGN_METHODS}, received {method!r}")
+    if on_failure not in ALIGN_FAILURE_MODES:
+        raise ValueError(
+            f"on_failure: expected one of {ALIGN_FAILURE_MODES}, received {on_failure!r}"
+        )
+    sources = [str(path) for path in scan_arrays]
+    if sequence_summary is not None:
+        sources = [scan["source"] for scan in read_json(sequence_summary)["scans"]]
     logger = stage_logger()
     progress = Progress("align scans", len(scan_arrays))
     arrays: dict[str, np.ndarray] = {}
@@ -62,23 +89,48 @@ def align_sequence(
             "fitness": None,
             "rmse": None,
             "accepted": True,
+            "route": "given frame",
             "start_angle_deg": 0.0,
+            "coverage": None,
+            "starts": 0,
             "warning": None,
         }
         if method == "icp" and previous is not None:
+            started = time.perf_counter()
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", NumericalWarning)
                 result = align_pair(points, previous, up_axis=up_axis, seed=seed)
-            for warning in caught:
-                logger.warning("scan %d: %s", index, warning.message)
-                record["warning"] = str(warning.message)
+            problems = [str(warning.message) for warning in caught]
+            if not result.accepted and on_failure == "error":
+                raise AlignmentError(
+                    f"{sources[index]}: cannot be aligned onto scan {index - 1} "
+                    f"({sources[index - 1]}): {'; '.join(problems)}. Are they the same plant? "
+                    "Set align.on_failure: warn to go on with the base-anchor translation."
+                )
+            for problem in problems:
+                logger.warning("scan %d (%s): %s", index, sources[index], problem)
+                record["warning"] = problem
             points = apply_transform(points, result.transform)
             record.update(
                 transform=result.transform.tolist(),
                 fitness=result.fitness,
                 rmse=result.rmse,
                 accepted=result.accepted,
+                route=result.route,
                 start_angle_deg=result.start_angle_deg,
+                coverage=result.coverage,
+                starts=result.starts,
+            )
+            logger.info(
+                "scan %d: %s by %s (%d ICP starts), fitness %.3f, coverage %.3f, RMSE %.4g, %.2f s",
+                index,
+                "aligned" if result.accepted else "NOT aligned",
+                result.route,
+                result.starts,
+                result.fitness,
+                result.coverage,
+                result.rmse,
+                time.perf_counter() - started,
             )
         arrays[f"points_{index:03d}"] = points
         if "labels" in scan:
@@ -91,7 +143,13 @@ def align_sequence(
     write_npz(output_arrays, arrays)
     write_json(
         output_summary,
-        {"method": method, "up_axis": up_axis, "origin": origin.tolist(), "scans": scans},
+        {
+            "method": method,
+            "on_failure": on_failure,
+            "up_axis": up_axis,
+            "origin": origin.tolist(),
+            "scans": scans,
+        },
     )
 
 
