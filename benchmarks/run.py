@@ -188,6 +188,36 @@ for _skeleton, _label in (("spanning_tree", ""), ("level_sets", ", level-set ske
             f"COUNT = {_count}\nSKELETON = {_skeleton!r}\n" + _STRUCTURE
         )
 
+# Registration: a later scan under a random rigid motion (any axis), aligned onto its grown
+# predecessor, with the up-axis turns alone and with the global rotation search beside them.
+# "ci": scans 1 → 2 of the ci preset (about 3k and 4k points); "large": the last two scans
+# of the large preset (about 301k and 326k points). Generating the plant is not timed.
+_ALIGN = """
+import warnings
+import numpy as np
+from scipy.spatial.transform import Rotation
+from otmorph.plants.align import align_pair
+from otmorph.synthetic.plants import PlantModel, synthetic_scan
+warnings.simplefilter("ignore")
+model = PlantModel(TIMES, preset=PRESET, seed=1)
+earlier, later = (synthetic_scan(model, index, labels="none").points for index in PAIR)
+rotation = Rotation.random(random_state=np.random.default_rng(5)).as_matrix()
+moved = later @ rotation.T + [400.0, -300.0, 200.0]
+# timed
+result = align_pair(moved, earlier, global_search=GLOBAL)
+cosine = (np.trace(result.transform[:3, :3] @ rotation) - 1) / 2
+angle = np.degrees(np.arccos(np.clip(cosine, -1, 1)))
+FIGURES = {"route": result.route, "accepted": str(result.accepted), "angle error °": f"{angle:.1f}"}
+"""
+for _preset, _times, _pair in (
+    ("ci", [0.0, 2.0, 3.0, 5.0], (1, 2)),
+    ("large", [0.0, 0.9, 1.0], (1, 2)),
+):
+    for _global, _label in ((False, "up-axis turns only"), (True, "with the global search")):
+        CASES[f"align a randomly turned {_preset} pair, {_label}"] = (
+            f"PRESET = {_preset!r}\nTIMES = {_times}\nPAIR = {_pair}\nGLOBAL = {_global}\n" + _ALIGN
+        )
+
 _EXACT = """
 import numpy as np
 import ot

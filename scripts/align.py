@@ -15,4 +15,5 @@ run_logged(
     sequence_summary=snakemake.input.sequence,
     output_arrays=snakemake.output.arrays,
     output_summary=snakemake.output.summary,
+    output_picture=snakemake.output.picture,
 )

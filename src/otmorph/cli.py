@@ -262,6 +262,7 @@ def _align(arguments):
         "output_summary": arguments.output_summary,
         "on_failure": arguments.on_failure,
         "sequence_summary": arguments.sequence_summary,
+        "output_picture": arguments.output_picture,
     }
 
 
@@ -496,6 +497,7 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument(
         "--sequence-summary", help="ingest sequence.json (its sources name the scans in messages)"
     )
+    command.add_argument("--output-picture", help="a .png of the aligned scans side by side")
     command.add_argument("--seed", type=int, default=0)
     command.add_argument("--output-arrays", required=True, help="aligned .npz to write")
     command.add_argument("--output-summary", required=True, help=".json to write")

@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from otmorph.io.artifacts import read_npz
+from otmorph.io.artifacts import read_json, read_npz
 from otmorph.io.ply import read_ply_vertices
 from tests.conftest import ROOT, run_snakemake
 from tests.goldens import artifact_checksums, read_goldens, run_default_workflow
@@ -361,6 +361,18 @@ def test_segmentation_pictures_exist(default_run):
     from otmorph.io.images import read_image
 
     for sequence in ("sapling", "shedding", "seedling"):
+        picture = read_image(default_run / f"results/plants/{sequence}/align/align.png")
+        assert picture.shape == (4 * 300 + 3 * 4, 600, 3) and picture.std() > 0.02
+        route = [
+            scan["route"]
+            for scan in read_json(default_run / f"results/plants/{sequence}/align/align.json")[
+                "scans"
+            ]
+        ]
+        assert route[0] == "given frame"
+        assert set(route[1:]) <= (
+            {"up-axis turns", "global search"} if sequence == "sapling" else {"given frame"}
+        )
         picture = read_image(default_run / f"results/plants/{sequence}/segment/scan_003.png")
         assert picture.shape == (400, 800, 3) and picture.std() > 0.02
 

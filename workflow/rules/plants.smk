@@ -52,6 +52,11 @@ rule align:
     output:
         arrays="results/plants/{sequence}/align/aligned.npz",
         summary="results/plants/{sequence}/align/align.json",
+        picture=report(
+            "results/plants/{sequence}/align/align.png",
+            caption="../report/alignment.rst",
+            category="Plants",
+        ),
     log:
         "results/logs/plants/{sequence}/align.log",
     conda:

@@ -17,6 +17,7 @@ from otmorph.plants.correspondence import correspond_with_settings
 from otmorph.plants.match import MATCH_KINDS
 from otmorph.plants.segment import segment_with_settings
 from otmorph.plants.virtual import virtual_segments
+from otmorph.render.alignment_figure import alignment_figure
 from otmorph.render.segmentation_figure import segmentation_figure
 from otmorph.stages.logs import Progress, stage_logger
 
@@ -33,6 +34,7 @@ def align_sequence(
     output_summary: str | Path,
     on_failure: str = "error",
     sequence_summary: str | Path | None = None,
+    output_picture: str | Path | None = None,
 ) -> None:
     """Align every scan to its predecessor, into the first scan's frame.
 
@@ -61,6 +63,9 @@ def align_sequence(
     sequence_summary : path, optional
         The ingest stage's ``sequence.json``: its scan sources name the scans
         in messages (else the array files do).
+    output_picture : path, optional
+        A PNG of the aligned scans side by side, each over its predecessor
+        (:func:`otmorph.render.alignment_figure.alignment_figure`).
     """
     if method not in ALIGN_METHODS:
         raise ValueError(f"method: expected one of {ALIGN_METHODS}, received {method!r}")
@@ -141,6 +146,9 @@ def align_sequence(
         previous = points
         progress.step(index + 1, f"(fitness {record['fitness']}, rmse {record['rmse']})")
     write_npz(output_arrays, arrays)
+    if output_picture is not None:
+        clouds = [arrays[f"points_{index:03d}"] for index in range(len(scan_arrays))]
+        write_png(output_picture, alignment_figure(clouds, up_axis))
     write_json(
         output_summary,
         {
