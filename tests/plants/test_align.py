@@ -153,7 +153,9 @@ def test_a_tilted_turn_is_found_by_the_global_search(model):
 
     rotation = Rotation.from_rotvec(axis * np.radians(120)).as_matrix()
     moved = later @ rotation.T + [500.0, 400.0, 300.0]
-    turns_only = align_pair(moved, earlier, global_search=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NumericalWarning)  # the turns alone are rejected
+        turns_only = align_pair(moved, earlier, global_search=False)
     result = align_pair(moved, earlier)
     assert result.accepted and result.route == "global search"
     assert _rotation_error_deg(result.transform[:3, :3] @ rotation) < 3.0
