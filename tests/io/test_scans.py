@@ -180,3 +180,32 @@ def test_part_names_are_file_stems_through_ingest_align_and_segment(tmp_path, rn
     segmentation = segmentation_from_arrays(read_npz(tmp_path / "seg.npz"))
     assert segmentation.label_names == ("R1", "R10", "R2", "R3")
     assert segmentation.label_names[segmentation.root] == "R2"
+
+
+def test_an_intensity_column_is_no_label_unless_asked(tmp_path, rng):
+    # the common LiDAR export "x y z intensity": a fourth column of reals
+    table = np.column_stack([rng.normal(size=(50, 3)), rng.uniform(0, 1, 50)])
+    np.savetxt(tmp_path / "lidar.xyz", table)
+    scan = load_scan(tmp_path / "lidar.xyz")
+    assert scan.labels is None
+    np.testing.assert_array_equal(scan.points, table[:, :3])
+    with pytest.raises(InputFileError, match=r"lidar\.xyz: label column holds non-integer"):
+        load_scan(tmp_path / "lidar.xyz", labels="column")
+
+
+@pytest.mark.parametrize("delimiter", [",", " "])
+def test_a_header_row_is_skipped(tmp_path, rng, delimiter):
+    points = rng.normal(size=(20, 3))
+    np.savetxt(
+        tmp_path / "h.txt", points, delimiter=delimiter, header=delimiter.join("xyz"), comments=""
+    )
+    np.testing.assert_array_equal(load_scan(tmp_path / "h.txt").points, points)
+
+
+def test_words_below_the_first_line_are_refused_with_a_hint(tmp_path):
+    (tmp_path / "w.xyz").write_text("x y z\n1 2 3\n4 5 6\nx y z\n7 8 9\n")
+    with pytest.raises(InputFileError, match=r"w\.xyz: cannot read numeric columns.*header row"):
+        load_scan(tmp_path / "w.xyz")
+    (tmp_path / "only.xyz").write_text("x y z\n")
+    with pytest.raises(InputFileError, match="a header row and no points"):
+        load_scan(tmp_path / "only.xyz")

@@ -15,9 +15,12 @@ Supported inputs (by file suffix):
 ``.e57``                  every scan of the file through pye57, each moved by
                           its pose, cartesian x y z and colours
 ``.pcd``                  point cloud through open3d (no labels)
-``.xyz``, ``.txt``        text, whitespace or comma separated, ``#`` comments;
-                          3 columns ``x y z``, 4 ``x y z label``, 6
-                          ``x y z r g b`` or 7 ``x y z r g b label``
+``.xyz``, ``.txt``        text, whitespace or comma separated, ``#`` comments,
+                          an optional header row of names; 3 columns
+                          ``x y z``, 4 ``x y z label``, 6 ``x y z r g b`` or 7
+                          ``x y z r g b label`` (the label column is read only
+                          with ``labels: column``: ``x y z intensity`` is fine
+                          without)
 ``.npy``                  (n, 3) or (n, 4) array, the 4th column a label
 ``.npz``                  ``points`` (n, 3), optional ``labels`` (n,),
                           ``colors`` (n, 3)
@@ -84,7 +87,7 @@ class Scan:
 @dataclass(frozen=True)
 class _Raw:
     points: np.ndarray
-    labels: np.ndarray | None = None
+    labels: np.ndarray | None = None  # as stored; checked by load_scan when used
     colors: np.ndarray | None = None
 
 
@@ -130,7 +133,8 @@ def load_scan(
         )
     scan = Scan(
         points=raw.points,
-        labels=raw.labels if labels == "column" else None,
+        # a label column is checked only when it is used: "x y z intensity" is fine unlabelled
+        labels=_integral_labels(path, raw.labels) if labels == "column" else None,
         colors=raw.colors,
     )
     _validate(path, scan)
@@ -199,7 +203,7 @@ def _load_ply(path: Path, mesh_samples: int, seed: int) -> _Raw:
     label_key = next((name for name in _PLY_LABEL_NAMES if name in vertices), None)
     labels = None
     if label_key is not None:
-        labels = _integral_labels(path, vertices[label_key])
+        labels = vertices[label_key]
     colors = _ply_colors(vertices)
     return _Raw(points, labels, None if colors is None else colors.astype(np.float32))
 
@@ -222,6 +226,10 @@ def _load_text(path: Path, mesh_samples: int, seed: int) -> _Raw:
     if not rows:
         raise InputFileError(path, "scan file holds no points (only blank or comment lines)")
     delimiter = "," if "," in rows[0] else None
+    if rows and not any(_is_number(word) for word in rows[0].split(delimiter)):
+        rows = rows[1:]  # a header row (x y z ...): its names are not needed
+        if not rows:
+            raise InputFileError(path, "scan file holds a header row and no points")
     widths = {len(row.split(delimiter)) for row in rows[:1000]}
     if len(widths) != 1:
         raise InputFileError(
@@ -230,7 +238,11 @@ def _load_text(path: Path, mesh_samples: int, seed: int) -> _Raw:
     try:
         table = np.loadtxt(rows, delimiter=delimiter, dtype=np.float64, ndmin=2)
     except ValueError as error:
-        raise InputFileError(path, f"cannot read numeric columns ({error})") from None
+        raise InputFileError(
+            path,
+            f"cannot read numeric columns ({error}); only the first line may be a header "
+            "row of names",
+        ) from None
     return _split_columns(path, table)
 
 
@@ -264,7 +276,7 @@ def _load_npz(path: Path, mesh_samples: int, seed: int) -> _Raw:
             raise InputFileError(
                 path, f"'labels' must be ({len(points)},), found shape {labels.shape}"
             )
-        labels = _integral_labels(path, labels)
+        labels = np.asarray(labels)
     colors = members.get("colors")
     if colors is not None:
         if colors.shape != points.shape:
@@ -379,7 +391,7 @@ def _load_las(path: Path, mesh_samples: int, seed: int) -> _Raw:
         colors = unit_colors(stacked.astype(np.uint16)).astype(np.float32)
     extra = [dimension.name for dimension in las.point_format.extra_dimensions]
     label_key = next((name for name in _PLY_LABEL_NAMES if name in extra), "classification")
-    labels = _integral_labels(path, np.asarray(las[label_key]))
+    labels = np.asarray(las[label_key])
     return _Raw(points, labels, colors)
 
 
@@ -437,11 +449,19 @@ def _split_columns(path: Path, table: np.ndarray) -> _Raw:
             f"columns, found {columns}",
         )
     points = table[:, :3]
-    labels = _integral_labels(path, table[:, -1]) if columns in (4, 7) else None
+    labels = table[:, -1] if columns in (4, 7) else None
     colors = None
     if columns in (6, 7):
         colors = unit_colors(table[:, 3:6]).astype(np.float32)
     return _Raw(np.ascontiguousarray(points), labels, colors)
+
+
+def _is_number(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
 
 
 def _integral_labels(path: Path, values: np.ndarray) -> np.ndarray:
