@@ -2,8 +2,8 @@
 
 ``python -m tests.goldens --update`` (or ``make goldens``) runs the workflow
 in a temporary folder and rewrites ``tests/goldens/ci.sha256``; review the
-diff before committing it. ``tests/workflow/test_goldens.py`` runs the same
-workflow and compares.
+diff before committing it. ``tests/workflow/test_default_run.py`` runs the same
+workflow and compares every artifact with them.
 """
 
 from __future__ import annotations

@@ -61,17 +61,6 @@ def read_image(path: str | Path, require_float: bool = False) -> np.ndarray:
     return pixels
 
 
-def image_format(path: str | Path) -> str:
-    """The stored pixel type of an image file (``"float"``, ``"half"``, ``"uint8"`` ...)."""
-    image_input = oiio.ImageInput.open(str(path))
-    if image_input is None:
-        raise InputFileError(path, f"not a readable image ({oiio.geterror()})")
-    try:
-        return str(image_input.spec().format)
-    finally:
-        image_input.close()
-
-
 def write_exr(
     path: str | Path, pixels: np.ndarray, attributes: dict[str, object] | None = None
 ) -> None:
