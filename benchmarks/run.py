@@ -218,6 +218,33 @@ for _preset, _times, _pair in (
             f"PRESET = {_preset!r}\nTIMES = {_times}\nPAIR = {_pair}\nGLOBAL = {_global}\n" + _ALIGN
         )
 
+# A known failure (issue 21 stays open): a flat rosette whose wide leaves rise and turn
+# between its two scans (the correspondence suite's, organ times 0 and 1), under a random
+# rigid motion. The true pose overlaps only 0.10, the plant upside down 0.63.
+_ALIGN_ROSETTE = """
+import sys, warnings
+import numpy as np
+from scipy.spatial.transform import Rotation
+sys.path.insert(0, ROOT)
+from benchmarks.correspondence import _rosette
+from otmorph.plants.align import align_pair
+from otmorph.synthetic.organs import organ_scan
+warnings.simplefilter("ignore")
+organs = _rosette(5)
+earlier = organ_scan(organs, 0.0, 60, 0.02, seed=1)[0]
+later = organ_scan(organs, 1.0, 60, 0.02, seed=2)[0]
+rotation = Rotation.random(random_state=np.random.default_rng(7)).as_matrix()
+moved = later @ rotation.T + [5.0, -3.0, 2.0]
+# timed
+result = align_pair(moved, earlier)
+cosine = (np.trace(result.transform[:3, :3] @ rotation) - 1) / 2
+angle = np.degrees(np.arccos(np.clip(cosine, -1, 1)))
+FIGURES = {"route": result.route, "accepted": str(result.accepted), "angle error °": f"{angle:.1f}"}
+"""
+CASES["align a randomly turned rosette whose leaves rise and turn (known failure)"] = (
+    f"ROOT = {str(ROOT)!r}\n" + _ALIGN_ROSETTE
+)
+
 _EXACT = """
 import numpy as np
 import ot
