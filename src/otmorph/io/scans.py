@@ -194,12 +194,7 @@ def _load_ply(path: Path, mesh_samples: int, seed: int) -> _Raw:
     if faces is not None and faces.count > 0:
         return _load_ply_mesh(path, mesh_samples, seed)
     vertices = read_ply_vertices(path)
-    missing = [axis for axis in "xyz" if axis not in vertices]
-    if missing:
-        raise InputFileError(
-            path, f"PLY vertices lack {', '.join(missing)}; found properties {sorted(vertices)}"
-        )
-    points = np.column_stack([vertices[axis].astype(np.float64) for axis in "xyz"])
+    points = _ply_coordinates(path, vertices)
     label_key = next((name for name in _PLY_LABEL_NAMES if name in vertices), None)
     labels = None
     if label_key is not None:
@@ -289,13 +284,7 @@ def _load_npz(path: Path, mesh_samples: int, seed: int) -> _Raw:
 
 def _load_ply_mesh(path: Path, mesh_samples: int, seed: int) -> _Raw:
     mesh = read_ply_mesh(path)
-    missing = [axis for axis in "xyz" if axis not in mesh.vertices]
-    if missing:
-        raise InputFileError(
-            path,
-            f"PLY vertices lack {', '.join(missing)}; found properties {sorted(mesh.vertices)}",
-        )
-    vertices = np.column_stack([mesh.vertices[axis].astype(np.float64) for axis in "xyz"])
+    vertices = _ply_coordinates(path, mesh.vertices)
     if not np.isfinite(vertices).all():
         raise InputFileError(path, "mesh vertices have non-finite coordinates (NaN or infinity)")
     triangles, _ = triangulate_polygons(vertices, mesh.faces.offsets, mesh.faces.values)
@@ -330,6 +319,16 @@ def _sampled(path, vertices, triangles, colors, mesh_samples, seed) -> _Raw:
         )
     points, sampled_colors = sample_surface(vertices, triangles, mesh_samples, seed, colors)
     return _Raw(points, None, sampled_colors)
+
+
+def _ply_coordinates(path: Path, vertices: dict[str, np.ndarray]) -> np.ndarray:
+    """(n, 3) float64 ``x y z`` of PLY vertex properties, or an error naming what is missing."""
+    missing = [axis for axis in "xyz" if axis not in vertices]
+    if missing:
+        raise InputFileError(
+            path, f"PLY vertices lack {', '.join(missing)}; found properties {sorted(vertices)}"
+        )
+    return np.column_stack([vertices[axis].astype(np.float64) for axis in "xyz"])
 
 
 def _ply_colors(vertices: dict[str, np.ndarray]) -> np.ndarray | None:
