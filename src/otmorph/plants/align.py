@@ -39,7 +39,7 @@ from scipy.spatial import cKDTree
 from otmorph.arrays import checked_points, random_subsample
 from otmorph.errors import NumericalWarning
 from otmorph.plants.axes import up_index
-from otmorph.plants.rotation_search import coverages, search_rotation
+from otmorph.plants.rotation_search import near_share, search_rotation
 
 ROUTES = ("given frame", "up-axis turns", "global search")
 
@@ -200,6 +200,7 @@ def align_pair(
     band = 0.05 * float(np.ptp(target[:, up_index(up_axis)]))
     anchor_source = base_anchor(source, up_axis, band)
     anchor_target = base_anchor(target, up_axis, band)
+    target_tree = cKDTree(target)  # every candidate's figures are taken against it
     rng = np.random.default_rng(seed)
     clouds = [
         o3d.geometry.PointCloud(
@@ -213,15 +214,17 @@ def align_pair(
 
     def refined(starts, route: str, searched: int) -> _Candidate:
         icp_transform, index = _best_icp(clouds, starts, max_distance, diagonal)
-        transform, _, _ = _polish(source, target, icp_transform, max_distance)
+        transform, _, _ = _polish(source, target, target_tree, icp_transform, max_distance)
         # Growth biases ICP's translation (a taller plant slides down into the shorter one);
         # the base, where the stem leaves the pot, barely changes: trust ICP's rotation, the
         # anchor's shift.
         up = up_index(up_axis)
         aligned_bottom = base_anchor(apply_transform(source, transform), up_axis, band)[up]
         transform[up, 3] += anchor_target[up] - aligned_bottom
-        _, fitness, rmse = _polish(source, target, transform, max_distance, refit=False)
-        _, coverage = coverages(apply_transform(source, transform), target, max_distance)
+        _, fitness, rmse = _polish(
+            source, target, target_tree, transform, max_distance, refit=False
+        )
+        coverage = near_share(target, cKDTree(apply_transform(source, transform)), max_distance)
         return _Candidate(transform, fitness, coverage, rmse, route, index, searched)
 
     angles = np.arange(start_angles) * 360.0 / start_angles
@@ -247,7 +250,9 @@ def align_pair(
             tried[-1].searched,
         )
     anchor_only = _turn_about(anchor_source, anchor_target, 0.0, up_axis)
-    _, anchor_fitness, _ = _polish(source, target, anchor_only, max_distance, refit=False)
+    _, anchor_fitness, _ = _polish(
+        source, target, target_tree, anchor_only, max_distance, refit=False
+    )
     routes = ", ".join(candidate.route for candidate in tried)
     warnings.warn(
         f"ICP rejected on every route ({routes}): the best, by {best.route}, has fitness "
@@ -320,9 +325,11 @@ def _turn_about(anchor_source, anchor_target, angle, up_axis) -> np.ndarray:
     return transform
 
 
-def _polish(source, target, transform, max_distance, refit=True):
-    """Correspondences under ``transform``; a Kabsch fit on them; fitness and RMSE after it."""
-    tree = cKDTree(target)
+def _polish(source, target, tree, transform, max_distance, refit=True):
+    """Correspondences under ``transform``; a Kabsch fit on them; fitness and RMSE after it.
+
+    ``tree`` is a cKDTree over ``target``.
+    """
     distances, nearest = tree.query(
         apply_transform(source, transform), distance_upper_bound=max_distance
     )

@@ -62,19 +62,20 @@ class SearchResult:
     candidates: int
 
 
-def coverages(source: np.ndarray, target: np.ndarray, distance: float) -> tuple[float, float]:
-    """Shares of ``source`` points near ``target`` and of ``target`` points near ``source``.
+def near_share(points: np.ndarray, others: cKDTree, distance: float) -> float:
+    """Share of ``points`` with a point of ``others`` within ``distance``.
 
     Parameters
     ----------
-    source : (n, 3) float64
-    target : (m, 3) float64
+    points : (n, 3) float64
+    others : scipy.spatial.cKDTree
+        A tree over the other cloud (built once by callers that score many
+        transforms against it).
     distance : float
         Largest distance of a neighbour that counts.
     """
-    near_target, _ = cKDTree(target).query(source, distance_upper_bound=distance)
-    near_source, _ = cKDTree(source).query(target, distance_upper_bound=distance)
-    return float(np.isfinite(near_target).mean()), float(np.isfinite(near_source).mean())
+    nearest, _ = others.query(points, distance_upper_bound=distance)
+    return float(np.isfinite(nearest).mean())
 
 
 def candidate_rotations(
@@ -127,6 +128,7 @@ def search_rotation(
     target_cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(target_sample))
     rotations = candidate_rotations(source_sample, target_sample, seed=seed)
     source_centre, target_centre = source_sample.mean(axis=0), target_sample.mean(axis=0)
+    target_tree = cKDTree(target_sample)
     best = None
     for rotation in rotations:
         start = np.eye(4)
@@ -142,7 +144,10 @@ def search_rotation(
         )
         transform = np.array(result.transformation)
         moved = source_sample @ transform[:3, :3].T + transform[:3, 3]
-        overlap = float(np.mean(coverages(moved, target_sample, max_distance)))
+        overlap = 0.5 * (
+            near_share(moved, target_tree, max_distance)
+            + near_share(target_sample, cKDTree(moved), max_distance)
+        )
         # rounded: open3d's threads may change the last bits, not the winner
         if best is None or round(overlap, 6) > round(best[0], 6):
             best = (overlap, transform)
