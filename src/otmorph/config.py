@@ -9,6 +9,7 @@ config key, what was expected and what was found.
 from __future__ import annotations
 
 import copy
+import functools
 import math
 from pathlib import Path
 from typing import Any
@@ -38,11 +39,17 @@ def align_settings(value: str | dict[str, Any]) -> dict[str, str]:
     The config may give the method alone (``align: icp``) or the object; the
     defaults are the schema's.
     """
-    schema = load_schema()["properties"]["plants"]["additionalProperties"]["properties"]
-    (branch,) = [entry for entry in schema["align"]["oneOf"] if entry["type"] == "object"]
-    settings = {name: entry["default"] for name, entry in branch["properties"].items()}
+    settings = dict(_align_defaults())
     settings.update({"method": value} if isinstance(value, str) else value)
     return settings
+
+
+@functools.cache
+def _align_defaults() -> tuple[tuple[str, str], ...]:
+    """The schema's defaults of the ``align`` object, read once (rules ask per job)."""
+    schema = load_schema()["properties"]["plants"]["additionalProperties"]["properties"]
+    (branch,) = [entry for entry in schema["align"]["oneOf"] if entry["type"] == "object"]
+    return tuple((name, entry["default"]) for name, entry in branch["properties"].items())
 
 
 def load_schema() -> dict[str, Any]:
