@@ -253,13 +253,15 @@ def align_pair(
     _, anchor_fitness, _ = _polish(
         source, target, target_tree, anchor_only, max_distance, refit=False
     )
+    _, given_fitness, _ = _polish(source, target, target_tree, np.eye(4), max_distance, refit=False)
+    given_overlap = 0.5 * (given_fitness + near_share(target, cKDTree(source), max_distance))
     routes = ", ".join(candidate.route for candidate in tried)
     warnings.warn(
         f"ICP rejected on every route ({routes}): the best, by {best.route}, has fitness "
         f"{best.fitness:.3f} and coverage {best.coverage:.3f} (need a mean ≥ {min_fitness}), "
         f"RMSE {best.rmse:.4g} (need ≤ {max_rmse_fraction * diagonal:.4g} = "
         f"{max_rmse_fraction} × diagonal {diagonal:.4g}); using the base-anchor translation "
-        f"(fitness {anchor_fitness:.3f})",
+        f"(fitness {anchor_fitness:.3f}); as given, the scans overlap {given_overlap:.3f}",
         NumericalWarning,
         stacklevel=2,
     )

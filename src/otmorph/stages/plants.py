@@ -110,7 +110,9 @@ def align_sequence(
                 raise AlignmentError(
                     f"{sources[index]}: cannot be aligned onto scan {index - 1} "
                     f"({sources[index - 1]}): {'; '.join(problems)}. Are they the same plant? "
-                    "Set align.on_failure: warn to go on with the base-anchor translation."
+                    "If the scans already share one frame (one scanner and set-up), set "
+                    "align: none; else align.on_failure: warn goes on with the base-anchor "
+                    "translation."
                 )
             for problem in problems:
                 logger.warning("scan %d (%s): %s", index, sources[index], problem)
