@@ -3,7 +3,6 @@
 from snakemake.utils import min_version, validate
 
 import otmorph.config as otmorph_config
-from otmorph.errors import ConfigError
 
 min_version("9.0")
 
@@ -16,12 +15,14 @@ report: "workflow/report/workflow.rst"
 
 # otmorph's schema validation and the checks beyond the schema first, on a copy with the
 # defaults filled in, for messages that name the key ('plants.x.segment.k: -3 is less than
-# the minimum of 1'); then Snakemake's, which fills the defaults into config itself.
-try:
-    otmorph_config.check_config(otmorph_config.validate_config(config))
-except ConfigError as error:
-    raise WorkflowError(f"invalid configuration: {error}") from None
-validate(config, "workflow/schemas/config.schema.yaml")
+# the minimum of 1'), every problem at once; then Snakemake's, which fills the defaults into
+# config itself.
+CONFIG_ERRORS = otmorph_config.config_errors(config)[1]
+if CONFIG_ERRORS:
+    raise WorkflowError(
+        "invalid configuration:\n" + "\n".join(f"  {error}" for error in CONFIG_ERRORS)
+    )
+validate(config, str(otmorph_config.SCHEMA_PATH))
 
 
 include: "workflow/rules/common.smk"

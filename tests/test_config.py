@@ -6,7 +6,7 @@ import pytest
 import yaml
 
 from otmorph.config import check_config, load_config, missing_inputs, validate_config
-from otmorph.errors import ConfigError
+from otmorph.errors import ConfigError, InputFileError
 from tests.conftest import ROOT
 
 MINIMAL = {
@@ -34,11 +34,15 @@ def test_default_config_is_valid():
 @pytest.mark.parametrize(
     ("change", "key", "message"),
     [
-        (lambda c: c.update(colour="red"), "(top level)", "'colour' was unexpected"),
-        (lambda c: c["plants"]["p"].update(lables="none"), "plants.p", "'lables' was unexpected"),
+        (lambda c: c.update(colour="red"), "colour", "unknown key; known keys: "),
+        (
+            lambda c: c["plants"]["p"].update(lables="none"),
+            "plants.p.lables",
+            "unknown key; did you mean 'labels'",
+        ),
         (
             lambda c: c["plants"]["p"]["scans"][0].update(time="noon"),
-            "plants.p.scans.0.time",
+            "plants.p.scans[0].time",
             "not of type 'number'",
         ),
         (lambda c: c["plants"]["p"].update(labels="auto"), "plants.p.labels", "is not one of"),
@@ -118,10 +122,32 @@ def test_missing_inputs_are_listed(tmp_path, monkeypatch):
 
 
 def test_load_config_errors(tmp_path):
-    with pytest.raises(ConfigError, match="does not exist"):
+    with pytest.raises(InputFileError, match=r"none\.yaml: config file does not exist"):
         load_config(tmp_path / "none.yaml")
     (tmp_path / "bad.yaml").write_text("plants: [\n")
-    with pytest.raises(ConfigError, match="not valid YAML"):
+    with pytest.raises(InputFileError, match=r"bad\.yaml: not valid YAML"):
         load_config(tmp_path / "bad.yaml")
     (tmp_path / "ok.yaml").write_text(yaml.safe_dump(MINIMAL))
     assert load_config(tmp_path / "ok.yaml")["mixes"]["m"]["weights"] == [[0.5, 0.5]]
+
+
+def test_columns_and_units_are_checked_and_units_set_meters_per_unit():
+    from otmorph.config import config_errors, export_settings
+
+    config = copy.deepcopy(MINIMAL)
+    entry = config["plants"]["p"]
+    entry.update(columns=["x", "y", "z", "intensity"], labels="column")
+    _, errors = config_errors(config)
+    assert [str(error) for error in errors] == [
+        "config key 'plants.p.labels': 'column' needs a label column, but columns "
+        "['x', 'y', 'z', 'intensity'] names none"
+    ]
+    entry.update(columns=["x", "x", "z"], labels="none", units="mm")
+    _, errors = config_errors(config)
+    assert [error.key for error in errors] == ["plants.p.columns"]
+    entry["columns"] = None
+    validated = validate_config(config)["plants"]["p"]
+    assert export_settings(validated)["meters_per_unit"] == 0.001
+    validated["export"]["meters_per_unit"] = 0.5  # given: it wins over units
+    assert export_settings(validated)["meters_per_unit"] == 0.5
+    assert export_settings(validate_config(MINIMAL)["plants"]["p"])["meters_per_unit"] == 1.0

@@ -1,7 +1,8 @@
 """The workflow configuration: schema validation with defaults, and checks beyond the schema.
 
-The Snakefile validates with Snakemake's ``validate`` against
-``workflow/schemas/config.schema.yaml`` and then calls :func:`check_config`;
+The schema ships inside the package (``otmorph/schemas/config.schema.yaml``,
+:data:`SCHEMA_PATH`). The Snakefile validates with Snakemake's ``validate``
+against it and first calls :func:`validate_config` and :func:`check_config`;
 the CLI calls :func:`load_config`, which does both. Every error names the
 config key, what was expected and what was found.
 """
@@ -9,6 +10,7 @@ config key, what was expected and what was found.
 from __future__ import annotations
 
 import copy
+import difflib
 import functools
 import math
 from pathlib import Path
@@ -17,9 +19,9 @@ from typing import Any
 import jsonschema
 import yaml
 
-from otmorph.errors import ConfigError
+from otmorph.errors import ConfigError, ConfigErrors, InputFileError
 
-SCHEMA_PATH = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
+SCHEMA_PATH = Path(__file__).resolve().parent / "schemas" / "config.schema.yaml"
 WEIGHT_SUM_TOLERANCE = 1e-9
 
 
@@ -44,6 +46,18 @@ def align_settings(value: str | dict[str, Any]) -> dict[str, str]:
     return settings
 
 
+# Metres per unit of each ``units`` value.
+METERS_PER_UNIT = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
+
+
+def export_settings(entry: dict[str, Any]) -> dict[str, Any]:
+    """A validated sequence's ``export`` entry with ``meters_per_unit`` resolved from ``units``."""
+    settings = dict(entry["export"])
+    if settings.get("meters_per_unit") is None:
+        settings["meters_per_unit"] = METERS_PER_UNIT[entry.get("units", "m")]
+    return settings
+
+
 @functools.cache
 def _align_defaults() -> tuple[tuple[str, str], ...]:
     """The schema's defaults of the ``align`` object, read once (rules ask per job)."""
@@ -55,37 +69,104 @@ def _align_defaults() -> tuple[tuple[str, str], ...]:
 def load_schema() -> dict[str, Any]:
     if not SCHEMA_PATH.is_file():
         raise FileNotFoundError(
-            f"{SCHEMA_PATH}: config schema not found; otmorph must be installed from its "
-            "source checkout (pip install -e .)"
+            f"{SCHEMA_PATH}: config schema not found; the otmorph installation is incomplete "
+            "(reinstall it: pip install .)"
         )
     return yaml.safe_load(SCHEMA_PATH.read_text(encoding="utf-8"))
 
 
 def load_config(path: str | Path) -> dict[str, Any]:
-    """Read a config file, fill defaults, validate, and check it (see :func:`check_config`)."""
+    """Read a config file, fill defaults, validate, and check it.
+
+    Raises
+    ------
+    InputFileError
+        The file is missing or not YAML.
+    ConfigError
+        Every problem at once (a :class:`~otmorph.errors.ConfigErrors` when several).
+    """
+    config = read_config_file(path)
+    config, errors = config_errors(config)
+    if errors:
+        raise errors[0] if len(errors) == 1 else ConfigErrors(errors)
+    return config
+
+
+def read_config_file(path: str | Path) -> dict[str, Any]:
+    """The YAML mapping in ``path`` (an empty file is an empty config)."""
     path = Path(path)
     if not path.is_file():
-        raise ConfigError("--configfile", f"file '{path}' does not exist")
+        raise InputFileError(path, "config file does not exist")
     try:
         config = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
     except yaml.YAMLError as error:
-        raise ConfigError("--configfile", f"'{path}' is not valid YAML ({error})") from None
-    config = validate_config(config)
-    check_config(config)
+        raise InputFileError(path, f"not valid YAML ({error})") from None
+    if not isinstance(config, dict):
+        raise InputFileError(path, f"expected a mapping of keys, found {type(config).__name__}")
     return config
+
+
+def config_errors(config: dict[str, Any]) -> tuple[dict[str, Any], list[ConfigError]]:
+    """A copy of ``config`` with defaults filled, and every problem it has.
+
+    The schema's errors come first, each once, with one spelling of key paths
+    (``plants.p.scans[1].time``) and a suggestion for a misspelt key. The
+    checks beyond the schema (:func:`config_problems`) follow; where the schema
+    already failed they run only as far as the config's shape allows.
+    """
+    config, errors = config_errors_of_schema(config)
+    try:
+        errors.extend(config_problems(config))
+    except (KeyError, TypeError, AttributeError):
+        if not errors:
+            raise
+    unique = {str(error): error for error in errors}  # one line per problem
+    return config, list(unique.values())
 
 
 def validate_config(config: dict[str, Any]) -> dict[str, Any]:
-    """Validate ``config`` against the schema and return a copy with defaults filled in."""
-    config = copy.deepcopy(config)
-    schema = load_schema()
-    validator = _validator_with_defaults(jsonschema.Draft202012Validator)(schema)
-    errors = sorted(validator.iter_errors(config), key=lambda error: list(error.absolute_path))
+    """Validate ``config`` against the schema and return a copy with defaults filled in.
+
+    Raises :class:`~otmorph.errors.ConfigError` (every schema error at once).
+    """
+    config, errors = config_errors_of_schema(config)
     if errors:
-        error = _most_relevant(errors[0])
-        key = ".".join(str(part) for part in error.absolute_path) or "(top level)"
-        raise ConfigError(key, error.message)
+        raise errors[0] if len(errors) == 1 else ConfigErrors(errors)
     return config
+
+
+def config_errors_of_schema(config: dict[str, Any]) -> tuple[dict[str, Any], list[ConfigError]]:
+    """As :func:`config_errors`, the schema's errors alone."""
+    config = copy.deepcopy(config)
+    validator = _validator_with_defaults(jsonschema.Draft202012Validator)(load_schema())
+    errors = []
+    for error in sorted(validator.iter_errors(config), key=lambda e: list(map(str, e.path))):
+        errors.extend(_schema_errors(_most_relevant(error)))
+    return config, list({str(error): error for error in errors}.values())
+
+
+def key_path(parts) -> str:
+    """A config key as the messages spell it: ``plants.p.scans[1].time``."""
+    text = ""
+    for part in parts:
+        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text or "(top level)"
+
+
+def _schema_errors(error: jsonschema.ValidationError) -> list[ConfigError]:
+    """One ConfigError per problem of ``error``; unknown keys get a "did you mean"."""
+    key = key_path(error.absolute_path)
+    if error.validator == "additionalProperties" and isinstance(error.instance, dict):
+        allowed = list(error.schema.get("properties", {}))
+        unknown = [name for name in error.instance if name not in allowed]
+        found = []
+        for name in unknown:
+            close = difflib.get_close_matches(str(name), allowed, n=1, cutoff=0.75)
+            hint = f"; did you mean '{close[0]}'?" if close else f"; known keys: {allowed}"
+            found.append(ConfigError(key_path([*error.absolute_path, name]), f"unknown key{hint}"))
+        if found:
+            return found
+    return [ConfigError(key, error.message)]
 
 
 def _most_relevant(error: jsonschema.ValidationError) -> jsonschema.ValidationError:
@@ -109,79 +190,179 @@ def _most_relevant(error: jsonschema.ValidationError) -> jsonschema.ValidationEr
 
 
 def check_config(config: dict[str, Any]) -> None:
-    """Checks beyond the schema: time order, paint references, weight sums, synthetic names.
+    """Raise the problems :func:`config_problems` finds (all of them, when several)."""
+    problems = config_problems(config)
+    if problems:
+        raise problems[0] if len(problems) == 1 else ConfigErrors(problems)
+
+
+def config_problems(config: dict[str, Any]) -> list[ConfigError]:
+    """Checks beyond the schema: time order, columns, units, references, weights, synthetic names.
 
     Parameters
     ----------
     config : dict
         A configuration already validated against the schema (defaults filled).
 
-    Raises
-    ------
-    ConfigError
+    Returns
+    -------
+    list of ConfigError
+        Every problem found, in config order.
     """
+    from otmorph.io.scans import column_problem
+
+    problems: list[ConfigError] = []
     synthetic = config.get("synthetic", {})
     for sequence, entry in config.get("plants", {}).items():
+        key = f"plants.{sequence}"
         times = [scan["time"] for scan in entry["scans"]]
         for index in range(1, len(times)):
             if not times[index] > times[index - 1]:
-                raise ConfigError(
-                    f"plants.{sequence}.scans[{index}].time",
-                    f"scan times must increase strictly; found {times[index]} after "
-                    f"{times[index - 1]} (times: {times})",
+                problems.append(
+                    ConfigError(
+                        f"{key}.scans[{index}].time",
+                        f"scan times must increase strictly; found {times[index]} after "
+                        f"{times[index - 1]} (times: {times})",
+                    )
                 )
+                break
         if not all(math.isfinite(time) for time in times):
-            raise ConfigError(f"plants.{sequence}.scans", f"times must be finite, found {times}")
+            problems.append(ConfigError(f"{key}.scans", f"times must be finite, found {times}"))
+        columns = entry.get("columns")
+        if columns is not None:
+            problem = column_problem(columns)
+            if problem:
+                problems.append(ConfigError(f"{key}.columns", problem))
+            elif entry["labels"] == "column" and "label" not in columns:
+                problems.append(
+                    ConfigError(
+                        f"{key}.labels",
+                        f"'column' needs a label column, but columns {columns} names none",
+                    )
+                )
     for sequence in synthetic.get("plants", {}):
         if sequence not in config.get("plants", {}):
-            raise ConfigError(
-                f"synthetic.plants.{sequence}",
-                f"no plants.{sequence} entry lists the scan times to generate",
+            problems.append(
+                ConfigError(
+                    f"synthetic.plants.{sequence}",
+                    f"no plants.{sequence} entry lists the scan times to generate",
+                )
             )
+            continue
         for index, scan in enumerate(config["plants"][sequence]["scans"]):
             expected = synthetic_scan_path(synthetic["directory"], sequence, index)
             if scan["path"] != expected:
-                raise ConfigError(
-                    f"plants.{sequence}.scans[{index}].path",
-                    f"a synthetic sequence's scans live at '{expected}', found '{scan['path']}'",
+                problems.append(
+                    ConfigError(
+                        f"plants.{sequence}.scans[{index}].path",
+                        f"a synthetic sequence's scans live at '{expected}', found "
+                        f"'{scan['path']}'",
+                    )
                 )
         if config["plants"][sequence]["labels"] == "column" and (
             synthetic["plants"][sequence]["labels"] == "none"
         ):
-            raise ConfigError(
-                f"plants.{sequence}.labels",
-                f"'column' needs labels, but synthetic.plants.{sequence}.labels is 'none'",
+            problems.append(
+                ConfigError(
+                    f"plants.{sequence}.labels",
+                    f"'column' needs labels, but synthetic.plants.{sequence}.labels is 'none'",
+                )
             )
     for paint in synthetic.get("paints", {}):
         expected = synthetic_paint_path(synthetic["directory"], paint)
         found = config.get("paints", {}).get(paint, {}).get("path")
         if found != expected:
-            raise ConfigError(
-                f"paints.{paint}.path",
-                f"the synthetic paint '{paint}' lives at '{expected}', found {found!r}",
+            problems.append(
+                ConfigError(
+                    f"paints.{paint}.path",
+                    f"the synthetic paint '{paint}' lives at '{expected}', found {found!r}",
+                )
             )
     paints = config.get("paints", {})
     for mix, entry in config.get("mixes", {}).items():
         for index, paint in enumerate(entry["paints"]):
             if paint not in paints:
-                raise ConfigError(
-                    f"mixes.{mix}.paints[{index}]",
-                    f"unknown paint '{paint}'; known paints: {sorted(paints)}",
+                close = difflib.get_close_matches(paint, list(paints), n=1)
+                hint = f"; did you mean '{close[0]}'?" if close else ""
+                problems.append(
+                    ConfigError(
+                        f"mixes.{mix}.paints[{index}]",
+                        f"unknown paint '{paint}'; known paints: {sorted(paints)}{hint}",
+                    )
                 )
         if len(set(entry["paints"])) != len(entry["paints"]):
-            raise ConfigError(f"mixes.{mix}.paints", f"paints repeat: {entry['paints']}")
+            problems.append(ConfigError(f"mixes.{mix}.paints", f"paints repeat: {entry['paints']}"))
         for index, weights in enumerate(entry["weights"]):
             if len(weights) != len(entry["paints"]):
-                raise ConfigError(
-                    f"mixes.{mix}.weights[{index}]",
-                    f"expected {len(entry['paints'])} weights (one per paint), "
-                    f"found {len(weights)}",
+                problems.append(
+                    ConfigError(
+                        f"mixes.{mix}.weights[{index}]",
+                        f"expected {len(entry['paints'])} weights (one per paint), "
+                        f"found {len(weights)}",
+                    )
                 )
-            if abs(sum(weights) - 1.0) > WEIGHT_SUM_TOLERANCE:
-                raise ConfigError(
-                    f"mixes.{mix}.weights[{index}]",
-                    f"weights must sum to 1, found {weights} summing to {sum(weights)!r}",
+            elif abs(sum(weights) - 1.0) > WEIGHT_SUM_TOLERANCE:
+                problems.append(
+                    ConfigError(
+                        f"mixes.{mix}.weights[{index}]",
+                        f"weights must sum to 1, found {weights} summing to {sum(weights)!r}",
+                    )
                 )
+    return problems
+
+
+# A parameter whose description opens with one of these applies only where the
+# condition holds (the schema is the one place that says so).
+_APPLIES_WHEN = {
+    "Unlabelled scans with skeleton level_sets": lambda entry: (
+        entry["labels"] == "none" and entry["segment"]["skeleton"] == "level_sets"
+    ),
+    "Unlabelled scans": lambda entry: entry["labels"] == "none",
+    "Labelled scans": lambda entry: entry["labels"] != "none",
+    "Sinkhorn": lambda entry: entry["transport"]["solver"] == "sinkhorn",
+}
+
+
+def unused_settings(given: dict[str, Any], config: dict[str, Any]) -> list[str]:
+    """Notes on parameters set in ``given`` that this config's other choices leave unused.
+
+    Parameters
+    ----------
+    given : dict
+        The config as the user wrote it (before defaults).
+    config : dict
+        The same, validated (defaults filled).
+
+    Returns
+    -------
+    list of str
+        One note per parameter, naming its key and why it has no effect:
+        ``plants.p.match.rescue_factor is set, but applies to unlabelled scans
+        only (this sequence has labels: column)``.
+    """
+    from otmorph.parameters import parameters
+
+    notes = []
+    for name, entry in given.get("plants", {}).items():
+        validated = config["plants"][name]
+        for declared in parameters("plants"):
+            parts = declared.short_key.split(".")[1:]  # below plants.<sequence>
+            node = entry
+            for part in parts:
+                node = node.get(part) if isinstance(node, dict) else None
+            if node is None:
+                continue
+            for clause, applies in _APPLIES_WHEN.items():
+                if declared.description.startswith(clause + ";"):
+                    if not applies(validated):
+                        notes.append(
+                            f"plants.{name}.{'.'.join(parts)} is set, but applies to "
+                            f"{clause[0].lower() + clause[1:]} only (this sequence has labels: "
+                            f"{validated['labels']}, skeleton: {validated['segment']['skeleton']}, "
+                            f"solver: {validated['transport']['solver']})"
+                        )
+                    break
+    return notes
 
 
 def missing_inputs(config: dict[str, Any]) -> list[tuple[str, str]]:

@@ -30,6 +30,23 @@ class ConfigError(OtmorphError):
         super().__init__(f"config key '{key}': {problem}")
 
 
+class ConfigErrors(ConfigError):
+    """Every problem of a configuration at once, one :class:`ConfigError` per line.
+
+    ``key`` and ``problem`` are the first error's; ``errors`` holds them all.
+    """
+
+    def __init__(self, errors: list[ConfigError]):
+        if not errors:
+            raise ValueError("errors: expected at least one ConfigError, received none")
+        self.errors = list(errors)
+        super().__init__(errors[0].key, errors[0].problem)
+        self.args = ("\n".join(str(error) for error in self.errors),)
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
 class AlignmentError(OtmorphError):
     """No alignment of a scan onto its predecessor reaches the acceptance figures.
 

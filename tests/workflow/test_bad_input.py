@@ -58,6 +58,7 @@ class ScanCase:
     check: Callable[[Path], None] | None = None
     labels: str = "none"
     align: str | dict = "none"  # most cases are about reading files, not aligning random clouds
+    columns: list[str] | None = None
 
 
 def _text(name: str, content: str) -> Callable:
@@ -89,6 +90,22 @@ def _labelled(sequence: Path, rng, first) -> str:
     np.savetxt(sequence / "0.xyz", np.column_stack([first, np.zeros(POINTS)]))
     np.savetxt(sequence / "1.xyz", np.column_stack([_cloud(rng), np.zeros(POINTS)]))
     return "1.xyz"
+
+
+def _intensity_and_labels(sequence: Path, rng, first) -> str:
+    # a LiDAR-style export: x y z intensity label, the columns named in the config
+    for name, cloud in (("0.xyz", first), ("1.xyz", _cloud(rng))):
+        labels = (cloud[:, 2] > 0).astype(int)
+        intensity = rng.uniform(0, 4000, len(cloud))
+        np.savetxt(sequence / name, np.column_stack([cloud, intensity, labels]))
+    return "1.xyz"
+
+
+def _check_intensity_and_labels(sequence: Path) -> None:
+    scan = read_npz(sequence / "ingest/scan_001.npz")
+    assert scan["points"].shape == (POINTS, 3)
+    assert set(np.unique(scan["labels"]).tolist()) == {0, 1}  # column 5, not the intensity
+    assert (sequence / "animation.usdc").is_file()
 
 
 def _faceless_ply(rng) -> bytes:
@@ -256,6 +273,20 @@ SCAN_CASES: dict[str, ScanCase] = {
         _stem_then_ball, None, check=_check_alignment_warned, align={"on_failure": "warn"}
     ),
     "one_label": ScanCase(_labelled, None, check=_check_one_label, labels="column"),
+    "named_columns": ScanCase(
+        _intensity_and_labels,
+        None,
+        check=_check_intensity_and_labels,
+        labels="column",
+        columns=["x", "y", "z", "intensity", "label"],
+    ),
+    "columns_miscounted": ScanCase(
+        _intensity_and_labels,
+        "'columns: ['x', 'y', 'z', 'label']' names 4 columns, the file has 5",
+        stage="ingest_scan",
+        labels="column",
+        columns=["x", "y", "z", "label"],
+    ),
     "ply_without_faces": ScanCase(_bytes("1.ply", _faceless_ply), None, check=_check_faceless_ply),
     "ply_more_faces_than_held": ScanCase(
         _mesh_faces("1.ply", [[0, 1, 2], [1, 3, 2]], declared=3),
@@ -440,6 +471,7 @@ def _add_cases(folder: Path, config: dict) -> dict[str, str]:
         config["plants"][name] = {
             "labels": case.labels,
             "align": case.align,
+            "columns": case.columns,
             "scans": [
                 {"path": f"scans/{name}/0.xyz", "time": 0.0},
                 {"path": files[name], "time": 1.0},
@@ -620,10 +652,18 @@ def _three_scans_out_of_order(config: dict) -> None:
 
 
 CONFIG_CASES = {
-    "unknown key": (_edit("plants.good.colour", "green"), "'colour' was unexpected"),
+    "unknown key": (
+        _edit("plants.good.colour", "green"),
+        "config key 'plants.good.colour': unknown key; known keys: ['scans', 'labels',",
+    ),
     "unknown nested key": (
         _edit("plants.good.segment.neighbours", 15),
-        "config key 'plants.good.segment'",
+        "config key 'plants.good.segment.neighbours': unknown key; known keys: ['k',",
+    ),
+    "misspelt key": (
+        _edit("plants.good.segment.bifurcaton_length", 0.2),
+        "config key 'plants.good.segment.bifurcaton_length': unknown key; did you mean "
+        "'bifurcation_length'?",
     ),
     "wrong type": (
         _edit("plants.good.scans.0.time", "monday"),

@@ -23,6 +23,7 @@ properties:
     default: {}
     properties:
       directory:
+        description: Where the generated scans and paints are written.
         type: string
         minLength: 1
         default: resources/synthetic
@@ -34,8 +35,8 @@ properties:
           type: object
           additionalProperties: false
           properties:
-            preset: {type: string, enum: [ci, large, million], default: ci}
-            seed: {type: integer, minimum: 0, default: 0}
+            preset: {type: string, enum: [ci, large, million], default: ci, description: "Plant size: ci (a few thousand points per scan), large (about 300,000) or million (about 1,000,000)."}
+            seed: {type: integer, minimum: 0, default: 0, description: Seed of the plant's shape and of the scan noise.}
             labels:
               description: Labels written into the scans.
               type: string
@@ -55,9 +56,9 @@ properties:
           additionalProperties: false
           required: [model]
           properties:
-            model: {type: string, enum: [sparkling_brown, weak_blue, flip_flop]}
-            preset: {type: string, enum: [ci, full], default: ci}
-            seed: {type: integer, minimum: 0, default: 0}
+            model: {type: string, enum: [sparkling_brown, weak_blue, flip_flop], description: Which paint to generate.}
+            preset: {type: string, enum: [ci, full], default: ci, description: "Measurement size: ci (a few slices, small images) or full (the thesis' layout)."}
+            seed: {type: integer, minimum: 0, default: 0, description: Seed of the flakes and the noise.}
   plants:
     description: Scan sequences of growing plants, one entry per sequence.
     type: object
@@ -77,14 +78,25 @@ properties:
             additionalProperties: false
             required: [path, time]
             properties:
-              path: {type: string, minLength: 1}
-              time: {type: number}
+              path: {type: string, minLength: 1, description: "A scan file (.ply, .las, .laz, .e57, .pcd, .xyz, .txt, .npy, .npz, .obj, .stl, .off, .glb, .gltf) or, with labels: parts, a directory of part files."}
+              time: {type: number, description: Acquisition time (any unit; frames are spaced by it).}
         labels:
           description: none (geometry only), column (a label column in each file) or parts (a directory of part files per scan).
           type: string
           enum: [none, column, parts]
           default: none
-        up_axis: {type: string, enum: [x, y, z], default: z}
+        up_axis: {type: string, enum: [x, y, z], default: z, description: The first scan's vertical axis (the frame every scan is aligned into).}
+        columns:
+          description: What each column of a text (.xyz, .txt) or .npy scan holds, in order, from x, y, z, red, green, blue, label, intensity, ignore (e.g. [x, y, z, intensity]); null infers it from the count (3 x y z, 4 x y z label, 6 x y z r g b, 7 x y z r g b label). Other formats name their fields themselves.
+          type: [array, "null"]
+          items: {type: string, enum: [x, y, z, red, green, blue, label, intensity, ignore]}
+          minItems: 3
+          default: null
+        units:
+          description: The length unit of the scans' coordinates; it sets the USD's metersPerUnit unless export.meters_per_unit is given.
+          type: string
+          enum: [m, cm, mm, in]
+          default: m
         max_size_ratio:
           description: The largest ratio of bounding-box diagonals between successive scans; beyond it the run stops, suspecting scans in different units (plants grow, but seldom tenfold between two scans).
           type: number
@@ -121,17 +133,17 @@ properties:
           default: {}
           properties:
             k:
-              description: Neighbours per point of the kNN graph (unlabelled scans).
+              description: Unlabelled scans; neighbours per point of the kNN graph.
               type: integer
               minimum: 1
               default: 15
             bifurcation_length:
-              description: The threshold c; a child subtree longer than c starts a branch.
+              description: Unlabelled scans; the threshold c, a child subtree longer than c starts a branch.
               type: number
               exclusiveMinimum: 0
               default: 0.15
             bifurcation_unit:
-              description: c as a fraction of the plant's height, or in scan units.
+              description: Unlabelled scans; c as a fraction of the plant's height, or in scan units.
               type: string
               enum: [height, units]
               default: height
@@ -264,10 +276,15 @@ properties:
               enum: [usdc, usda]
               default: usdc
             meters_per_unit:
-              description: Length of one scan unit in metres (USD metersPerUnit).
-              type: number
+              description: Length of one scan unit in metres (USD metersPerUnit); null = from units (m 1, cm 0.01, mm 0.001, in 0.0254).
+              type: [number, "null"]
               exclusiveMinimum: 0
-              default: 1.0
+              default: null
+            colors:
+              description: "The points' displayColor: segments (one colour per segment, carried along the transport, thesis Fig. 4.8) or scan (the scans' own colours blended along each point's path; every scan must have colours)."
+              type: string
+              enum: [segments, scan]
+              default: segments
             point_width_factor:
               description: Point diameter as a multiple of the first scan's median nearest-neighbour spacing.
               type: number
@@ -283,7 +300,7 @@ properties:
       additionalProperties: false
       required: [path]
       properties:
-        path: {type: string, minLength: 1}
+        path: {type: string, minLength: 1, description: "A paint directory (the measured BTF slices; see docs/formats.md)."}
         statistics:
           description: The statistical flake representation (thesis 2.4, 3.3.2).
           type: object
@@ -316,6 +333,7 @@ properties:
       required: [paints, weights]
       properties:
         paints:
+          description: Two or more paint names of the paints section.
           type: array
           minItems: 2
           items: {type: string}

@@ -22,8 +22,12 @@ def ingest_scan(
     seed: int,
     output_arrays: str | Path,
     output_summary: str | Path,
+    columns: list[str] | None = None,
 ) -> None:
     """Read one scan of any supported format and write it as artifacts.
+
+    ``columns`` names the columns of a text or ``.npy`` table
+    (:func:`otmorph.io.scans.load_scan`).
 
     Writes
     ------
@@ -35,7 +39,7 @@ def ingest_scan(
         Source path (as given), point count, label mode, label count and
         names, bounding box.
     """
-    scan = load_scan(path, labels=labels, mesh_samples=mesh_samples, seed=seed)
+    scan = load_scan(path, labels=labels, mesh_samples=mesh_samples, seed=seed, columns=columns)
     arrays = {"points": scan.points}
     if scan.labels is not None:
         arrays["labels"] = scan.labels
@@ -106,7 +110,7 @@ def ingest_sequence(
             )
         diagonal = float(np.linalg.norm(np.subtract(summary["bounds_max"], summary["bounds_min"])))
         if previous is not None:
-            _check_size_ratio(summary["source"], diagonal, previous, max_size_ratio)
+            check_size_ratio(summary["source"], diagonal, previous, max_size_ratio)
         previous = (index, summary["source"], diagonal)
         scans.append(
             {
@@ -121,7 +125,14 @@ def ingest_sequence(
     stage_logger().info("sequence of %d scans, %s to %s", len(scans), times[0], times[-1])
 
 
-def _check_size_ratio(source, diagonal, previous, max_size_ratio) -> None:
+def check_size_ratio(
+    source: str, diagonal: float, previous: tuple[int, str, float], max_size_ratio: float
+) -> None:
+    """Raise :class:`InputFileError` naming ``source`` when it and ``previous`` differ too much.
+
+    ``previous`` is the earlier scan's (index, source, diagonal); diagonals are of
+    the bounding boxes, in scan units.
+    """
     previous_index, previous_source, previous_diagonal = previous
     smaller, larger = sorted((diagonal, previous_diagonal))
     if larger > max_size_ratio * smaller:

@@ -42,11 +42,18 @@ class Progress:
         return step
 
 
-def run_logged(log_path: str | Path | None, function: Callable[..., Any], **arguments) -> Any:
+def run_logged(
+    log_path: str | Path | None,
+    function: Callable[..., Any],
+    *,
+    errors_to_stderr: bool = True,
+    **arguments,
+) -> Any:
     """Run a stage function with the ``otmorph`` logger writing to ``log_path`` (and stderr).
 
     An exception is logged with its message (the clear part) and re-raised,
-    so the workflow fails and the rule's log says why.
+    so the workflow fails and the rule's log says why. ``errors_to_stderr``
+    False leaves that line out of stderr (the CLI prints the error itself, once).
     """
     logger = stage_logger()
     logger.setLevel(logging.INFO)
@@ -64,7 +71,10 @@ def run_logged(log_path: str | Path | None, function: Callable[..., Any], **argu
         logger.info("%s finished in %.2f s", function.__name__, time.perf_counter() - started)
         return result
     except Exception as error:
-        logger.error("%s failed: %s", function.__name__, error)
+        if not errors_to_stderr:
+            logger.removeHandler(handlers[0])
+        if logger.handlers:  # with none, logging's last resort would print it to stderr
+            logger.error("%s failed: %s", function.__name__, error)
         raise
     finally:
         for handler in handlers:

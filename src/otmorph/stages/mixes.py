@@ -82,15 +82,9 @@ def mix_paints(
         json.loads(Path(path).read_text(encoding="utf-8")) for path in statistics_summaries
     ]
     grids = [summary["parameters"]["slice_grid"] for summary in paint_json]
-    for name, summary, grid in zip(names[1:], paint_json[1:], grids[1:], strict=True):
-        differing = sorted(key for key in grids[0] if grids[0][key] != grid.get(key))
-        if differing:
-            raise ValueError(
-                f"paints {names[0]!r} ({paint_json[0]['source']}/paint.yaml) and {name!r} "
-                f"({summary['source']}/paint.yaml): expected the same slice grid to mix them, "
-                "found "
-                + ", ".join(f"{key} {grids[0][key]} and {grid.get(key)}" for key in differing)
-            )
+    problem = grid_mismatch(names, [summary["source"] for summary in paint_json], grids)
+    if problem:
+        raise ValueError(problem)
     tables = []
     for name, path in zip(names, clusters, strict=True):
         try:
@@ -338,3 +332,24 @@ def _ramp(realiser: FlakeRealiser, paints: int, mode: str) -> list[np.ndarray]:
         images = [reconstruct_slice(textures, int(index)) for textures in realisations]
         rows.append(tile_row(images, RAMP_SIZE, images[RAMP.index(0.0)]))
     return rows
+
+
+def grid_mismatch(names: list[str], sources: list[str], grids: list[dict]) -> str:
+    """Why paints of different slice grids cannot be mixed, or ``""`` when all match.
+
+    Parameters
+    ----------
+    names, sources : list of str
+        The paints' config names and directories, in mix order.
+    grids : list of dict
+        Their ``slice_grid`` parameters (``paint.yaml``).
+    """
+    for name, source, grid in zip(names[1:], sources[1:], grids[1:], strict=True):
+        differing = sorted(key for key in grids[0] if grids[0][key] != grid.get(key))
+        if differing:
+            return (
+                f"paints {names[0]!r} ({sources[0]}/paint.yaml) and {name!r} "
+                f"({source}/paint.yaml): expected the same slice grid to mix them, found "
+                + ", ".join(f"{key} {grids[0][key]} and {grid.get(key)}" for key in differing)
+            )
+    return ""
