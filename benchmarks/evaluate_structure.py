@@ -51,7 +51,8 @@ def main() -> None:
             def part(scan, segmentation, segment):
                 return int(np.bincount(scan.true_labels[segmentation.members(segment)]).argmax())
 
-            matches = match_segments(p.points, sp, q.points, sq, merge=False)
+            # labelled parts: no rescue, as the workflow runs them
+            matches = match_segments(p.points, sp, q.points, sq, merge=False, rescue_factor=0.0)
             for match in matches:
                 if match.kind == "matched":
                     pairs += 1

@@ -32,6 +32,9 @@ STAGES = (
     "hierarchy-match",
     "ot-solve",
     "check-config",
+    "params",
+    "frames",
+    "evaluate",
 )
 
 
@@ -269,7 +272,8 @@ def test_check_config(tmp_path, capsys):
     assert main(["check-config", str(ROOT / "config.yaml")]) == 0
     (tmp_path / "c.yaml").write_text("plants: {}\nunknown: 1\n")
     assert main(["check-config", str(tmp_path / "c.yaml")]) == 2
-    assert "'unknown' was unexpected" in capsys.readouterr().err
+    error = capsys.readouterr().err
+    assert error.count("config key 'unknown': unknown key; known keys: ['seed',") == 1
 
 
 @pytest.mark.parametrize("stage", STAGES)

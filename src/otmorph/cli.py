@@ -13,18 +13,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from otmorph import __version__
-from otmorph.errors import OtmorphError
-from otmorph.io.scans import LABEL_MODES
-from otmorph.paints.mixing import MIX_MODES
-from otmorph.plants.axes import UP_AXES
-from otmorph.plants.correspondence import CANDIDATES
-from otmorph.plants.segment import SKELETONS
-from otmorph.plants.segment_transport import PREALIGNMENTS, SOLVERS
+from otmorph.parameters import add_option
 from otmorph.stages.logs import run_logged
-from otmorph.synthetic.paints import PAINT_MODELS, PAINT_PRESETS
-from otmorph.synthetic.plants import LABEL_MODES as SYNTHETIC_LABEL_MODES
-from otmorph.synthetic.plants import PLANT_PRESETS
-from otmorph.transport import EXACT_SOLVERS, GUIDES
 
 
 def _synthetic_scan(arguments):
@@ -61,6 +51,7 @@ def _ingest_scan(arguments):
         "path": arguments.path,
         "labels": arguments.labels,
         "mesh_samples": arguments.mesh_samples,
+        "columns": arguments.columns,
         "seed": arguments.seed,
         "output_arrays": arguments.output_arrays,
         "output_summary": arguments.output_summary,
@@ -164,6 +155,7 @@ def _paint_realise(arguments):
 
 
 def _plant_export(arguments):
+    from otmorph.config import export_settings
     from otmorph.stages.plant_export import export_plant_animation
 
     return export_plant_animation, {
@@ -173,10 +165,17 @@ def _plant_export(arguments):
         "sequence_summary": arguments.sequence_summary,
         "align_summary": arguments.align_summary,
         "frames_per_time_unit": arguments.frames_per_time_unit,
-        "settings": {
-            "meters_per_unit": arguments.meters_per_unit,
-            "point_width_factor": arguments.point_width_factor,
-        },
+        "settings": export_settings(
+            {
+                "units": arguments.units,
+                "export": {
+                    "meters_per_unit": arguments.meters_per_unit,
+                    "point_width_factor": arguments.point_width_factor,
+                    "colors": arguments.colors,
+                },
+            }
+        ),
+        "scan_arrays": arguments.scans,
         "output_usd": arguments.output,
         "output_summary": f"{arguments.output}.json",
     }
@@ -300,20 +299,62 @@ def _ot_solve(arguments):
         "segment_q": arguments.target,
         "match_arrays": arguments.match_arrays,
         "match_summary": arguments.match_summary,
-        "settings": {
-            "solver": arguments.solver,
-            "k": arguments.k,
-            "epsilon_factor": arguments.epsilon_factor,
-            "tolerance": arguments.tolerance,
-            "max_iterations": arguments.max_iterations,
-            "prealign": arguments.prealign,
-            "guide": arguments.guide,
-            "coarse_clusters": arguments.coarse_clusters,
-        },
+        "settings": _transport_settings(arguments),
         "decay_mode": arguments.decay,
         "threads": arguments.threads,
         "output_arrays": arguments.output_arrays,
         "output_summary": arguments.output_summary,
+    }
+
+
+TRANSPORT_KEYS = tuple(
+    f"plants.transport.{name}"
+    for name in (
+        "solver", "k", "epsilon_factor", "tolerance", "max_iterations", "prealign", "guide",
+        "coarse_clusters",
+    )
+)  # fmt: skip
+
+
+def _add_transport_options(command) -> None:
+    for key in TRANSPORT_KEYS:
+        add_option(command, key)
+
+
+def _transport_settings(arguments) -> dict:
+    """The config's ``transport`` section, from the options :func:`_add_transport_options` adds."""
+    return {
+        key.rsplit(".", 1)[1]: getattr(arguments, key.rsplit(".", 1)[1]) for key in TRANSPORT_KEYS
+    }
+
+
+def _frames(arguments):
+    from otmorph.stages.transport import write_frames
+
+    return write_frames, {
+        "transports": arguments.transports,
+        "scan_arrays": arguments.scans,
+        "times": arguments.times,
+        "frames_per_time_unit": arguments.frames_per_time_unit,
+        "output_arrays": arguments.output_arrays,
+        "output_summary": arguments.output_summary,
+    }
+
+
+def _evaluate(arguments):
+    from otmorph.stages.evaluate import evaluate_sequence
+
+    return evaluate_sequence, {
+        "aligned": arguments.aligned,
+        "align_summary": arguments.align_summary,
+        "transports": arguments.transports,
+        "times": arguments.times,
+        "settings": _transport_settings(arguments),
+        "up_axis": arguments.up_axis,
+        "threads": arguments.threads,
+        "truths": arguments.truths,
+        "output_summary": arguments.output_summary,
+        "output_picture": arguments.output_picture,
     }
 
 
@@ -340,21 +381,38 @@ def _hierarchy_match(arguments):
     }
 
 
-def _check_config(arguments):
-    from otmorph.config import load_config, missing_inputs
+def _check_config(arguments) -> int:
+    """Print every problem of the config and its inputs once; 2 when there is any."""
+    from otmorph.stages.check import project_notes, project_problems
 
-    def check_config(path):
-        config = load_config(path)
-        missing = missing_inputs(config)
-        if missing:
-            key, missing_path = missing[0]
-            raise OtmorphError(f"config key '{key}': path '{missing_path}' does not exist")
-        print(
-            f"{path}: valid ({len(config['plants'])} sequences, {len(config['paints'])} "
-            f"paints, {len(config['mixes'])} mixes)"
-        )
+    config, problems = project_problems(arguments.config)
+    for problem in problems:
+        print(f"otmorph check-config: error: {problem}", file=sys.stderr)
+    if config is not None:
+        for note in project_notes(arguments.config):
+            print(f"otmorph check-config: note: {note}")
+    if problems:
+        count = len(problems)
+        print(f"{arguments.config}: {count} problem{'s' * (count > 1)}", file=sys.stderr)
+        return 2
+    print(
+        f"{arguments.config}: valid ({len(config['plants'])} sequences, {len(config['paints'])} "
+        f"paints, {len(config['mixes'])} mixes; every input read as the run will read it)"
+    )
+    return 0
 
-    return check_config, {"path": arguments.config}
+
+def _params(arguments) -> int:
+    """List the parameters (of a section) with their defaults, ranges and meanings."""
+    from otmorph.parameters import format_table, parameters
+
+    try:
+        selected = parameters(arguments.section)
+    except ValueError as error:
+        print(f"otmorph params: error: {error}", file=sys.stderr)
+        return 2
+    print(format_table(selected))
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -378,21 +436,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="all scan times of the sequence, increasing",
     )
     command.add_argument("--index", type=int, required=True, help="which scan to write")
-    command.add_argument("--preset", choices=sorted(PLANT_PRESETS), default="ci")
-    command.add_argument("--seed", type=int, default=0)
-    command.add_argument("--labels", choices=SYNTHETIC_LABEL_MODES, default="consistent")
-    command.add_argument("--decay", action="store_true", help="lose a leaf before the last scan")
-    command.add_argument(
-        "--displace", action="store_true", help="move the scan by a random turn and 0.5–2 m"
-    )
+    add_option(command, "synthetic.plants.preset")
+    add_option(command, "synthetic.plants.seed")
+    add_option(command, "synthetic.plants.labels")
+    add_option(command, "synthetic.plants.decay")
+    add_option(command, "synthetic.plants.displace")
     command.add_argument("--output", required=True, help="PLY file to write")
     command.add_argument("--truth", required=True, help=".npz of noise-free points and labels")
     command.set_defaults(stage=_synthetic_scan)
 
     command = commands.add_parser("synthetic-paint", help="write a synthetic paint directory")
-    command.add_argument("--model", choices=sorted(PAINT_MODELS), required=True)
-    command.add_argument("--preset", choices=sorted(PAINT_PRESETS), default="ci")
-    command.add_argument("--seed", type=int, default=0)
+    add_option(command, "synthetic.paints.model")
+    add_option(command, "synthetic.paints.preset")
+    add_option(command, "synthetic.paints.seed")
     command.add_argument("--output", required=True, help="paint directory to write")
     command.set_defaults(stage=_synthetic_paint)
 
@@ -400,9 +456,10 @@ def build_parser() -> argparse.ArgumentParser:
         "ingest-scan", help="validate one scan (PLY, PCD, XYZ/TXT, NPY/NPZ, mesh, part folder)"
     )
     command.add_argument("path")
-    command.add_argument("--labels", choices=LABEL_MODES, default="none")
-    command.add_argument("--mesh-samples", type=int, default=20000)
-    command.add_argument("--seed", type=int, default=0)
+    add_option(command, "plants.labels")
+    add_option(command, "plants.mesh_samples")
+    add_option(command, "plants.columns")
+    add_option(command, "seed")
     command.add_argument("--output-arrays", required=True, help=".npz to write")
     command.add_argument("--output-summary", required=True, help=".json to write")
     command.set_defaults(stage=_ingest_scan)
@@ -412,14 +469,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     command.add_argument("summaries", nargs="+", help="scan summaries in time order")
     command.add_argument("--times", type=float, nargs="+", required=True)
-    command.add_argument("--up-axis", choices=UP_AXES, default="z")
-    command.add_argument("--labels", choices=LABEL_MODES, default="none")
-    command.add_argument(
-        "--max-size-ratio",
-        type=float,
-        default=10.0,
-        help="largest ratio of successive scans' bounding-box diagonals (units check)",
-    )
+    add_option(command, "plants.up_axis")
+    add_option(command, "plants.labels")
+    add_option(command, "plants.max_size_ratio")
     command.add_argument("--output", required=True)
     command.set_defaults(stage=_ingest_sequence)
 
@@ -434,10 +486,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     command.add_argument("flakes", help="flakes.npz from paint-ingest")
     command.add_argument("summary", help="paint.json from paint-ingest")
-    command.add_argument("--max-clusters", type=int, default=50, help="c_max")
-    command.add_argument("--inverse-cdf-steps", type=int, default=500)
-    command.add_argument("--random-size", type=int, default=480)
-    command.add_argument("--seed", type=int, default=0)
+    add_option(command, "paints.statistics.max_clusters")
+    add_option(command, "paints.statistics.inverse_cdf_steps")
+    add_option(command, "paints.statistics.random_size")
+    add_option(command, "seed")
     command.add_argument("--threads", type=int, default=1, help="worker processes")
     command.add_argument(
         "--output-directory",
@@ -455,7 +507,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="per paint a folder laid out like the workflow's results/paints/<paint> "
         "(ingest/ and stats/); its name names the paint; the first is the source",
     )
-    command.add_argument("--solver", choices=EXACT_SOLVERS, default="network_simplex")
+    add_option(command, "mixes.solver")
     command.add_argument(
         "--output-directory", required=True, help="gets material.npz, material.json, textures/*.exr"
     )
@@ -465,7 +517,7 @@ def build_parser() -> argparse.ArgumentParser:
         "paint-ramp", help="a picture of a mix ramp (t = -0.25 … 1.25) of the first two paints"
     )
     command.add_argument("material", help="material.npz from paint-mix")
-    command.add_argument("--mode", choices=MIX_MODES, default="full")
+    add_option(command, "mixes.mode")
     command.add_argument("--output", required=True, help=".png to write")
     command.set_defaults(stage=_paint_ramp)
 
@@ -476,7 +528,7 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument(
         "--weights", type=float, nargs="+", required=True, help="one per paint, summing to 1"
     )
-    command.add_argument("--mode", choices=MIX_MODES, default="full")
+    add_option(command, "mixes.mode")
     command.add_argument(
         "--output-directory", required=True, help="gets material.json and textures/*.exr"
     )
@@ -486,19 +538,14 @@ def build_parser() -> argparse.ArgumentParser:
         "align", help="align ingested scans of a sequence into the first one's frame (ICP)"
     )
     command.add_argument("scans", nargs="+", help="ingested scan .npz files in time order")
-    command.add_argument("--up-axis", choices=UP_AXES, default="z")
-    command.add_argument("--method", choices=("icp", "none"), default="icp")
-    command.add_argument(
-        "--on-failure",
-        choices=("error", "warn"),
-        default="error",
-        help="a scan no route aligns: stop (error) or keep the base-anchor translation (warn)",
-    )
+    add_option(command, "plants.up_axis")
+    add_option(command, "plants.align.method")
+    add_option(command, "plants.align.on_failure")
     command.add_argument(
         "--sequence-summary", help="ingest sequence.json (its sources name the scans in messages)"
     )
     command.add_argument("--output-picture", help="a .png of the aligned scans side by side")
-    command.add_argument("--seed", type=int, default=0)
+    add_option(command, "seed")
     command.add_argument("--output-arrays", required=True, help="aligned .npz to write")
     command.add_argument("--output-summary", required=True, help=".json to write")
     command.set_defaults(stage=_align)
@@ -506,17 +553,17 @@ def build_parser() -> argparse.ArgumentParser:
     command = commands.add_parser("segment", help="segment one aligned scan, with hierarchy")
     command.add_argument("aligned", help="aligned.npz of the sequence")
     command.add_argument("--index", type=int, required=True)
-    command.add_argument("--labels", choices=LABEL_MODES, default="none")
-    command.add_argument("--up-axis", choices=UP_AXES, default="z")
-    command.add_argument("--k", type=int, default=15)
-    command.add_argument("--bifurcation-length", type=float, default=0.15)
-    command.add_argument("--bifurcation-unit", choices=("height", "units"), default="height")
-    command.add_argument("--voxel-fraction", type=float, default=0.02)
-    command.add_argument("--min-segment-fraction", type=float, default=0.01)
-    command.add_argument("--skeleton", choices=SKELETONS, default="spanning_tree")
-    command.add_argument("--level-width", type=float, default=0.04)
-    command.add_argument("--contact-distance", type=float, default=None)
-    command.add_argument("--root", default="lowest", help="lowest, virtual or a label")
+    add_option(command, "plants.labels")
+    add_option(command, "plants.up_axis")
+    add_option(command, "plants.segment.k")
+    add_option(command, "plants.segment.bifurcation_length")
+    add_option(command, "plants.segment.bifurcation_unit")
+    add_option(command, "plants.segment.voxel_fraction")
+    add_option(command, "plants.segment.min_segment_fraction")
+    add_option(command, "plants.segment.skeleton")
+    add_option(command, "plants.segment.level_width")
+    add_option(command, "plants.segment.contact_distance")
+    add_option(command, "plants.segment.root")
     command.add_argument("--output-arrays", required=True)
     command.add_argument("--output-summary", required=True)
     command.add_argument("--output-picture", required=True, help="PNG to write")
@@ -526,26 +573,15 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("source", help="segment .npz of scan i")
     command.add_argument("target", help="segment .npz of scan j")
     command.add_argument("--pair", type=int, nargs=2, required=True, metavar=("I", "J"))
-    command.add_argument("--labels", choices=LABEL_MODES, default="none")
-    command.add_argument("--up-axis", choices=UP_AXES, default="z")
-    command.add_argument("--consistent-labels", action="store_true")
-    command.add_argument("--growth-points", type=int, default=30)
-    command.add_argument("--decay", choices=("fall", "fade"), default="fall")
-    command.add_argument("--wasserstein-points", type=int, default=400)
-    command.add_argument("--rescue-factor", type=float, default=2.0)
-    command.add_argument(
-        "--candidates",
-        nargs="+",
-        choices=CANDIDATES,
-        default=list(CANDIDATES),
-        help="matchings to try; the one whose implied motion costs least is used",
-    )
-    command.add_argument(
-        "--skeleton",
-        choices=SKELETONS,
-        default="spanning_tree",
-        help="the skeleton the segments came from (level_sets opens junctions)",
-    )
+    add_option(command, "plants.labels")
+    add_option(command, "plants.up_axis")
+    add_option(command, "plants.match.consistent_labels")
+    add_option(command, "plants.match.growth_points")
+    add_option(command, "plants.match.decay")
+    add_option(command, "plants.match.wasserstein_points")
+    add_option(command, "plants.match.rescue_factor")
+    add_option(command, "plants.match.candidates")
+    add_option(command, "plants.segment.skeleton")
     command.add_argument("--output-arrays", required=True)
     command.add_argument("--output-summary", required=True)
     command.set_defaults(stage=_hierarchy_match)
@@ -557,19 +593,48 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("target", help="segment .npz of scan j")
     command.add_argument("--match-arrays", required=True, help="hierarchy-match .npz")
     command.add_argument("--match-summary", required=True, help="hierarchy-match .json")
-    command.add_argument("--solver", choices=SOLVERS, default="network_simplex")
-    command.add_argument("--k", type=int, default=15)
-    command.add_argument("--epsilon-factor", type=float, default=0.1)
-    command.add_argument("--tolerance", type=float, default=1e-3)
-    command.add_argument("--max-iterations", type=int, default=50000)
-    command.add_argument("--prealign", choices=PREALIGNMENTS, default="gaussian")
-    command.add_argument("--guide", choices=GUIDES, default="coarse")
-    command.add_argument("--coarse-clusters", type=int, default=1000)
-    command.add_argument("--decay", choices=("fall", "fade"), default="fall")
+    _add_transport_options(command)
+    add_option(command, "plants.match.decay")
     command.add_argument("--threads", type=int, default=1)
     command.add_argument("--output-arrays", required=True)
     command.add_argument("--output-summary", required=True)
     command.set_defaults(stage=_ot_solve)
+
+    command = commands.add_parser(
+        "frames", help="the animation frames of a sequence (positions, colours, opacity)"
+    )
+    command.add_argument(
+        "--transports", nargs="+", required=True, help="ot-solve .npz per successive pair"
+    )
+    command.add_argument(
+        "--scans", nargs="+", required=True, help="ingest scan .npz per scan (their colours)"
+    )
+    command.add_argument("--times", type=float, nargs="+", required=True, help="scan times")
+    add_option(command, "plants.frames_per_time_unit")
+    command.add_argument("--output-arrays", required=True, help="frames .npz to write")
+    command.add_argument("--output-summary", required=True, help=".json to write")
+    command.set_defaults(stage=_frames)
+
+    command = commands.add_parser(
+        "evaluate",
+        help="leave-one-out: rebuild each interior scan from its neighbours, against the "
+        "one-transport baseline",
+    )
+    command.add_argument("aligned", help="aligned.npz of the sequence")
+    command.add_argument("--align-summary", required=True, help="align.json of the sequence")
+    command.add_argument(
+        "--transports", nargs="+", required=True, help="ot-solve .npz per pair of scans two apart"
+    )
+    command.add_argument("--times", type=float, nargs="+", required=True, help="scan times")
+    add_option(command, "plants.up_axis")
+    _add_transport_options(command)
+    command.add_argument("--threads", type=int, default=1)
+    command.add_argument(
+        "--truths", nargs="+", help="synthetic scans' .truth.npz (noise-free points), per scan"
+    )
+    command.add_argument("--output-summary", required=True, help="evaluation .json to write")
+    command.add_argument("--output-picture", required=True, help="evaluation .png to write")
+    command.set_defaults(stage=_evaluate)
 
     command = commands.add_parser(
         "plant-export", help="the animation of a sequence as one USD points stage"
@@ -583,9 +648,14 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument(
         "--transports", nargs="+", required=True, help="ot-solve .npz per successive pair"
     )
-    command.add_argument("--frames-per-time-unit", type=float, default=4.0)
-    command.add_argument("--meters-per-unit", type=float, default=1.0)
-    command.add_argument("--point-width-factor", type=float, default=1.0)
+    add_option(command, "plants.frames_per_time_unit")
+    add_option(command, "plants.units")
+    add_option(command, "plants.export.meters_per_unit")
+    add_option(command, "plants.export.point_width_factor")
+    add_option(command, "plants.export.colors")
+    command.add_argument(
+        "--scans", nargs="+", help="ingest scan .npz per scan (their colours, for --colors scan)"
+    )
     command.add_argument(
         "--output", required=True, help=".usdc or .usda to write (and <output>.json)"
     )
@@ -621,23 +691,34 @@ def build_parser() -> argparse.ArgumentParser:
     source = command.add_mutually_exclusive_group(required=True)
     source.add_argument("--paint", help="a folder laid out like results/paints/<paint>")
     source.add_argument("--mix", help="a paint-mix output folder")
-    command.add_argument("--mode", choices=MIX_MODES, default="full", help="for --mix")
+    add_option(command, "mixes.mode")
     command.add_argument("--output-directory", required=True)
     command.set_defaults(stage=_paint_render)
 
     command = commands.add_parser(
-        "check-config", help="validate a workflow config against the schema, and its paths"
+        "check-config",
+        help="every problem of a workflow config and its inputs, before a run (all at once)",
     )
     command.add_argument("config")
-    command.set_defaults(stage=_check_config)
+    command.set_defaults(direct=_check_config)
+
+    command = commands.add_parser(
+        "params", help="the config parameters with defaults, ranges and meanings"
+    )
+    command.add_argument(
+        "section", nargs="?", help="only these: segment, plants.transport, paints, export …"
+    )
+    command.set_defaults(direct=_params)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     arguments = build_parser().parse_args(argv)
+    if hasattr(arguments, "direct"):  # commands that report for themselves, not stages
+        return arguments.direct(arguments)
     function, keywords = arguments.stage(arguments)
     try:
-        run_logged(arguments.log, function, **keywords)
+        run_logged(arguments.log, function, errors_to_stderr=False, **keywords)
     except ValueError as error:  # OtmorphError, and the parameter checks at every boundary
         print(f"otmorph {arguments.command}: error: {error}", file=sys.stderr)
         return 2

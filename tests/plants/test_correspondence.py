@@ -41,7 +41,9 @@ def test_a_drooping_old_leaf_that_became_the_lowest_part_does_not_wreck_the_matc
     # the failure: the roots (lowest parts) differ, and the walk pairs them
     assert segmentation_p.label_names[segmentation_p.root] == "base"
     assert segmentation_q.label_names[segmentation_q.root] == "old"
-    walk = match_segments(points_p, segmentation_p, points_q, segmentation_q, merge=False)
+    walk = match_segments(
+        points_p, segmentation_p, points_q, segmentation_q, merge=False, rescue_factor=0.0
+    )
     assert not _all_pairs_true(pair_names(walk, segmentation_p, segmentation_q))
     result = correspond(points_p, segmentation_p, points_q, segmentation_q, walk_options=LABELLED)
     assert result.chosen == "assignment"
@@ -57,7 +59,9 @@ def test_a_leaf_that_touched_another_is_paired_with_itself_when_it_hangs_elsewhe
     # the failure: C hangs from A on the first date, from the stem on the second
     assert names_p[segmentation_p.parents[c_p]] == "A"
     assert names_q[segmentation_q.parents[c_q]] == "stem"
-    walk = match_segments(points_p, segmentation_p, points_q, segmentation_q, merge=False)
+    walk = match_segments(
+        points_p, segmentation_p, points_q, segmentation_q, merge=False, rescue_factor=0.0
+    )
     walk_names = pair_names(walk, segmentation_p, segmentation_q)
     assert (["C"], []) in walk_names["decay"] and ([], ["C"]) in walk_names["growth"]
     result = correspond(points_p, segmentation_p, points_q, segmentation_q, walk_options=LABELLED)

@@ -78,7 +78,7 @@ def match_segments(
     by: str = "shape",
     wasserstein_points: int = DEFAULT_MAX_POINTS,
     merge: bool = True,
-    rescue_factor: float = 0.0,
+    rescue_factor: float = 2.0,
     open_junctions: bool = False,
 ) -> list[SegmentMatch]:
     """Match the segments of two successive scans.

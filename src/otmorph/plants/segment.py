@@ -235,8 +235,8 @@ def segment_thin_structures(
     k: int = 15,
     bifurcation_length: float = 0.15,
     bifurcation_unit: str = "height",
-    voxel_fraction: float = 0.0,
-    min_segment_fraction: float = 0.0,
+    voxel_fraction: float = 0.02,
+    min_segment_fraction: float = 0.01,
     skeleton: str = "spanning_tree",
     level_width: float = 0.04,
 ) -> Segmentation:
