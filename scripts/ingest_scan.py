@@ -10,6 +10,7 @@ run_logged(
     path=snakemake.input.scan,
     labels=snakemake.params.labels,
     mesh_samples=snakemake.params.mesh_samples,
+    columns=snakemake.params.columns,
     seed=snakemake.params.seed,
     output_arrays=snakemake.output.arrays,
     output_summary=snakemake.output.summary,

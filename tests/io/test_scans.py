@@ -209,3 +209,34 @@ def test_words_below_the_first_line_are_refused_with_a_hint(tmp_path):
     (tmp_path / "only.xyz").write_text("x y z\n")
     with pytest.raises(InputFileError, match="a header row and no points"):
         load_scan(tmp_path / "only.xyz")
+
+
+def test_named_columns_read_any_layout(tmp_path, cloud, rng):
+    points, labels, colors = cloud
+    intensity = rng.uniform(0, 4000, len(points))
+    table = np.column_stack([labels, intensity, points[:, [2, 0, 1]], colors * 255, labels * 0])
+    np.savetxt(tmp_path / "s.txt", table, fmt="%.17g")
+    np.save(tmp_path / "s.npy", table)
+    columns = ["label", "intensity", "z", "x", "y", "red", "green", "blue", "ignore"]
+    for name in ("s.txt", "s.npy"):
+        scan = load_scan(tmp_path / name, labels="column", columns=columns)
+        np.testing.assert_array_equal(scan.points, points)
+        np.testing.assert_array_equal(scan.labels, labels)
+        np.testing.assert_allclose(scan.colors, colors, atol=1e-6)
+    # the same file without names has 9 columns: refused, with the way out
+    with pytest.raises(InputFileError, match=r"found 9; name them with the sequence's 'columns:'"):
+        load_scan(tmp_path / "s.txt")
+
+
+def test_named_columns_must_fit_the_file_and_make_sense(tmp_path, cloud):
+    np.savetxt(tmp_path / "s.xyz", cloud[0])
+    with pytest.raises(InputFileError, match=r"s.xyz: 'columns: \['x', 'y', 'z', 'label'\]' "):
+        load_scan(tmp_path / "s.xyz", columns=["x", "y", "z", "label"])
+    for columns, message in (
+        (["x", "y", "q"], r"unknown column names \['q'\]"),
+        (["x", "y", "y"], r"'y' is named 2 times"),
+        (["x", "y", "intensity"], r"lacks \['z'\]"),
+        (["x", "y", "z", "red"], r"names \['red'\] only; colours need red, green and blue"),
+    ):
+        with pytest.raises(ValueError, match=rf"columns: .*{message}"):
+            load_scan(tmp_path / "s.xyz", columns=columns)

@@ -20,7 +20,9 @@ def test_own_config_in_an_empty_folder(tmp_path, rng):
     scans.mkdir()
     first = rng.normal(size=(300, 3))
     second = rng.normal(size=(400, 3))
-    np.savetxt(scans / "day1.xyz", first, fmt="%.17g")
+    # intensity first, as some scanners export it: the config names the columns
+    intensity = rng.uniform(0, 4000, (300, 1))
+    np.savetxt(scans / "day1.xyz", np.hstack([intensity, first]), fmt="%.17g")
     write_ply(scans / "day2.ply", {"x": second[:, 0], "y": second[:, 1], "z": second[:, 2]})
     parts = [scans / "day3", scans / "day4"]
     for folder in parts:
@@ -32,6 +34,8 @@ def test_own_config_in_an_empty_folder(tmp_path, rng):
         "plants": {
             "mine": {
                 "align": "none",  # random clouds, not one plant: nothing to register
+                "columns": ["intensity", "x", "y", "z"],
+                "units": "mm",
                 "scans": [
                     {"path": "scans/day1.xyz", "time": 1.0},
                     {"path": "scans/day2.ply", "time": 4.0},
@@ -62,3 +66,7 @@ def test_own_config_in_an_empty_folder(tmp_path, rng):
     assert summary["label_names"] == ["leaf", "stem"] and summary["points"] == 110
     sequence = json.loads((tmp_path / "results/plants/parted/ingest/sequence.json").read_text())
     assert sequence["up_axis"] == "y"
+    from pxr import Usd, UsdGeom
+
+    stage = Usd.Stage.Open(str(tmp_path / "results/plants/mine/animation.usdc"))
+    assert UsdGeom.GetStageMetersPerUnit(stage) == 0.001  # units: mm

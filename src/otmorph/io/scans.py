@@ -20,8 +20,9 @@ Supported inputs (by file suffix):
                           ``x y z``, 4 ``x y z label``, 6 ``x y z r g b`` or 7
                           ``x y z r g b label`` (the label column is read only
                           with ``labels: column``: ``x y z intensity`` is fine
-                          without)
-``.npy``                  (n, 3) or (n, 4) array, the 4th column a label
+                          without); ``columns`` names them otherwise
+``.npy``                  (n, 3) or (n, 4) array, the 4th column a label;
+                          ``columns`` names them otherwise
 ``.npz``                  ``points`` (n, 3), optional ``labels`` (n,),
                           ``colors`` (n, 3)
 ``.obj .stl .off .glb``   meshes through trimesh
@@ -59,6 +60,10 @@ MIN_DISTINCT_POINTS = 3
 MESH_SUFFIXES = (".obj", ".stl", ".off", ".glb", ".gltf")
 POINT_SUFFIXES = (".ply", ".las", ".laz", ".e57", ".pcd", ".xyz", ".txt", ".npy", ".npz")
 _PLY_LABEL_NAMES = ("label", "labels", "scalar_label", "segment", "class")
+# What a column of a text or .npy table may hold (``columns:``): ignore and intensity are read
+# past, the colours come as a set of three.
+COLUMN_NAMES = ("x", "y", "z", "red", "green", "blue", "label", "intensity", "ignore")
+TABLE_SUFFIXES = (".xyz", ".txt", ".npy")
 
 
 @dataclass(frozen=True)
@@ -89,10 +94,15 @@ class _Raw:
     points: np.ndarray
     labels: np.ndarray | None = None  # as stored; checked by load_scan when used
     colors: np.ndarray | None = None
+    table: np.ndarray | None = None  # a text or .npy table, read by _table_columns
 
 
 def load_scan(
-    path: str | Path, labels: str = "none", mesh_samples: int = 20000, seed: int = 0
+    path: str | Path,
+    labels: str = "none",
+    mesh_samples: int = 20000,
+    seed: int = 0,
+    columns: list[str] | None = None,
 ) -> Scan:
     """Load and validate one scan.
 
@@ -107,12 +117,20 @@ def load_scan(
         Points sampled on the surface of a mesh input (per part for parts).
     seed : int
         Seed of the surface sampling of meshes.
+    columns : list of str, optional
+        What each column of a text or ``.npy`` table holds, from
+        :data:`COLUMN_NAMES` (``["x", "y", "z", "intensity"]``); None infers it
+        from the column count. Other formats name their fields themselves.
 
     Raises
     ------
     InputFileError
         Naming the file, what was expected and what was found.
     """
+    if columns is not None:
+        problem = column_problem(columns)
+        if problem:
+            raise ValueError(f"columns: {problem}")
     if labels not in LABEL_MODES:
         raise ValueError(f"labels: expected one of {LABEL_MODES}, received {labels!r}")
     if mesh_samples < 1:
@@ -121,12 +139,12 @@ def load_scan(
     if not path.exists():
         raise InputFileError(path, "scan does not exist")
     if labels == "parts":
-        return _load_parts(path, mesh_samples, seed)
+        return _load_parts(path, mesh_samples, seed, columns)
     if path.is_dir():
         raise InputFileError(
             path, "is a directory; a directory of part files needs 'labels: parts'"
         )
-    raw = _load_file(path, mesh_samples, seed)
+    raw = _load_file(path, mesh_samples, seed, columns)
     if labels == "column" and raw.labels is None:
         raise InputFileError(
             path, "'labels: column' was asked for, but the file has no label column"
@@ -141,7 +159,26 @@ def load_scan(
     return scan
 
 
-def _load_parts(directory: Path, mesh_samples: int, seed: int) -> Scan:
+def column_problem(columns: list[str]) -> str:
+    """What is wrong with a ``columns`` list, or ``""`` when nothing is."""
+    unknown = [name for name in columns if name not in COLUMN_NAMES]
+    if unknown:
+        return f"unknown column names {unknown}; expected names from {list(COLUMN_NAMES)}"
+    for name in ("x", "y", "z", "label", "red", "green", "blue"):
+        if columns.count(name) > 1:
+            return f"'{name}' is named {columns.count(name)} times in {columns}; once at most"
+    missing = [name for name in ("x", "y", "z") if name not in columns]
+    if missing:
+        return f"{columns} lacks {missing}; x, y and z are needed"
+    colours = [name for name in ("red", "green", "blue") if name in columns]
+    if colours and len(colours) != 3:
+        return f"{columns} names {colours} only; colours need red, green and blue"
+    return ""
+
+
+def _load_parts(
+    directory: Path, mesh_samples: int, seed: int, columns: list[str] | None = None
+) -> Scan:
     if not directory.is_dir():
         raise InputFileError(directory, "'labels: parts' needs a directory of part files")
     files = sorted(
@@ -157,7 +194,7 @@ def _load_parts(directory: Path, mesh_samples: int, seed: int) -> Scan:
         )
     points, labels, colors = [], [], []
     for index, file in enumerate(files):
-        part = _load_file(file, mesh_samples, seed + index)
+        part = _load_file(file, mesh_samples, seed + index, columns)
         _validate(file, Scan(part.points, colors=part.colors))
         points.append(part.points)
         labels.append(np.full(len(part.points), index, dtype=np.int64))
@@ -172,7 +209,7 @@ def _load_parts(directory: Path, mesh_samples: int, seed: int) -> Scan:
     return scan
 
 
-def _load_file(path: Path, mesh_samples: int, seed: int) -> _Raw:
+def _load_file(path: Path, mesh_samples: int, seed: int, columns: list[str] | None = None) -> _Raw:
     suffix = path.suffix.lower()
     if suffix in MESH_SUFFIXES:
         return _load_mesh(path, mesh_samples, seed)
@@ -185,7 +222,8 @@ def _load_file(path: Path, mesh_samples: int, seed: int) -> _Raw:
         )
     if path.stat().st_size == 0:
         raise InputFileError(path, "scan file is empty (0 bytes)")
-    return loader(path, mesh_samples, seed)
+    raw = loader(path, mesh_samples, seed)
+    return raw if raw.table is None else _table_columns(path, raw.table, columns)
 
 
 def _load_ply(path: Path, mesh_samples: int, seed: int) -> _Raw:
@@ -238,7 +276,7 @@ def _load_text(path: Path, mesh_samples: int, seed: int) -> _Raw:
             f"cannot read numeric columns ({error}); only the first line may be a header "
             "row of names",
         ) from None
-    return _split_columns(path, table)
+    return _Raw(table[:, :0], table=table)
 
 
 def _load_npy(path: Path, mesh_samples: int, seed: int) -> _Raw:
@@ -249,9 +287,9 @@ def _load_npy(path: Path, mesh_samples: int, seed: int) -> _Raw:
     if not isinstance(array, np.ndarray):  # numpy opens anything starting "PK" as an .npz
         array.close()
         raise InputFileError(path, "expected an .npy array, found a zip (.npz) archive")
-    if array.ndim != 2 or array.shape[1] not in (3, 4):
-        raise InputFileError(path, f"expected an (n, 3) or (n, 4) array, found shape {array.shape}")
-    return _split_columns(path, array.astype(np.float64))
+    if array.ndim != 2:
+        raise InputFileError(path, f"expected an (n, columns) array, found shape {array.shape}")
+    return _Raw(array[:, :0], table=array.astype(np.float64))
 
 
 def _load_npz(path: Path, mesh_samples: int, seed: int) -> _Raw:
@@ -439,19 +477,38 @@ def _e57_has_colors(file, index: int) -> bool:
     return all(name in fields for name in ("colorRed", "colorGreen", "colorBlue"))
 
 
-def _split_columns(path: Path, table: np.ndarray) -> _Raw:
-    columns = table.shape[1]
-    if columns not in (3, 4, 6, 7):
+def _table_columns(path: Path, table: np.ndarray, columns: list[str] | None) -> _Raw:
+    """A table's columns as points, labels and colours: as ``columns`` names them, else by count."""
+    count = table.shape[1]
+    if columns is None:
+        inferred = {
+            3: ["x", "y", "z"],
+            4: ["x", "y", "z", "label"],
+            6: ["x", "y", "z", "red", "green", "blue"],
+            7: ["x", "y", "z", "red", "green", "blue", "label"],
+        }
+        if count not in inferred:
+            raise InputFileError(
+                path,
+                f"expected 3 (x y z), 4 (x y z label), 6 (x y z r g b) or 7 (x y z r g b label) "
+                f"columns, found {count}; name them with the sequence's 'columns:' "
+                "(e.g. [x, y, z, intensity, ignore])",
+            )
+        columns = inferred[count]
+    elif len(columns) != count:
         raise InputFileError(
-            path,
-            f"expected 3 (x y z), 4 (x y z label), 6 (x y z r g b) or 7 (x y z r g b label) "
-            f"columns, found {columns}",
+            path, f"'columns: {columns}' names {len(columns)} columns, the file has {count}"
         )
-    points = table[:, :3]
-    labels = table[:, -1] if columns in (4, 7) else None
+
+    def column(name):
+        return table[:, columns.index(name)]
+
+    points = np.column_stack([column(axis) for axis in ("x", "y", "z")])
+    labels = column("label") if "label" in columns else None
     colors = None
-    if columns in (6, 7):
-        colors = unit_colors(table[:, 3:6]).astype(np.float32)
+    if "red" in columns:
+        rgb = np.column_stack([column(channel) for channel in ("red", "green", "blue")])
+        colors = unit_colors(rgb).astype(np.float32)
     return _Raw(np.ascontiguousarray(points), labels, colors)
 
 
