@@ -12,6 +12,7 @@ run_logged(
     segment_arrays=list(snakemake.input.segments),
     sequence_summary=snakemake.input.sequence,
     align_summary=snakemake.input.align,
+    scan_arrays=list(snakemake.input.scans),
     frames_per_time_unit=snakemake.params.frames_per_time_unit,
     settings=dict(snakemake.params.settings),
     output_usd=snakemake.output.usd,

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from otmorph.plants.interpolate import PointPairs
+from otmorph.render.segmentation_figure import segment_colors
 
 
 def propagate_segment_colors(
@@ -82,3 +83,27 @@ def pair_colors(
     end_segment = target_segments[np.where(virtual, 0, pairs.target_point)]
     end = np.where(virtual[:, None], start, palette[target_colors[end_segment]])
     return start, end
+
+
+def scan_pair_colors(
+    pairs: PointPairs, colors_p: np.ndarray | None, colors_q: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end colours (k, 3) of each pair: the scans' own, else one per match.
+
+    Parameters
+    ----------
+    pairs : PointPairs
+        One interval's pairs.
+    colors_p, colors_q : (n, 3) and (m, 3) float in [0, 1], or None
+        The two scans' colours in the transport's point order. A pair without
+        a real target (decay) keeps its start colour; a grown pair starts at
+        its anchor point's.
+    """
+    if colors_p is not None and colors_q is not None:
+        start = np.asarray(colors_p, dtype=np.float64)[pairs.source_point]
+        end = np.asarray(colors_q, dtype=np.float64)[np.maximum(pairs.target_point, 0)]
+        end = np.where((pairs.target_point < 0)[:, None], start, end)
+        return start, end
+    palette = segment_colors(int(pairs.match.max(initial=-1)) + 1)
+    color = palette[pairs.match] if len(pairs) else np.zeros((0, 3))
+    return color, color

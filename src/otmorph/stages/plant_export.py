@@ -9,10 +9,11 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
+from otmorph.errors import InputFileError
 from otmorph.io.artifacts import read_npz, write_json
 from otmorph.io.usd import TIME_CODES_PER_SECOND, PointSample, write_points_animation
 from otmorph.plants.interpolate import PointPairs, frame_schedule, interpolate
-from otmorph.plants.segment_colors import pair_colors, propagate_segment_colors
+from otmorph.plants.segment_colors import pair_colors, propagate_segment_colors, scan_pair_colors
 from otmorph.render.segmentation_figure import segment_colors
 from otmorph.stages.logs import stage_logger
 
@@ -32,6 +33,7 @@ def export_plant_animation(
     settings: dict,
     output_usd: str | Path,
     output_summary: str | Path,
+    scan_arrays: list[str | Path] | None = None,
 ) -> None:
     """plant_export: one ``UsdGeomPoints`` animation of a whole sequence.
 
@@ -41,9 +43,11 @@ def export_plant_animation(
     − 0.001 (t = 1). At each scan's own time code the points are that scan's
     (up to duplicates): the next interval's start, or for the last scan the
     end points of the pairs that reach it. Colours are segment colours
-    carried along the transport (:mod:`otmorph.plants.segment_colors`),
-    opacity falls to 0 on fading decay, widths are ``point_width_factor`` ×
-    the first scan's median nearest-neighbour spacing.
+    carried along the transport (:mod:`otmorph.plants.segment_colors`), or
+    with ``settings["colors"] == "scan"`` the scans' own colours blended
+    along each pair (as the frames stage does); opacity falls to 0 on
+    fading decay; widths are ``point_width_factor`` × the first scan's median
+    nearest-neighbour spacing.
 
     Points are written as offsets from the sequence's local origin
     (``align_summary``), which the points prim holds in a double-precision
@@ -57,7 +61,15 @@ def export_plant_animation(
         scans it could not align (``align.on_failure: warn``), which go into
         the USD's ``customLayerData["otmorph"]["alignmentWarnings"]``.
     settings : dict
-        ``meters_per_unit`` and ``point_width_factor``.
+        ``meters_per_unit``, ``point_width_factor`` and ``colors``
+        (``segments`` or ``scan``; default ``segments``).
+    scan_arrays : list of paths, optional
+        The ingested scans (``colors``), needed for ``colors: scan``.
+
+    Raises
+    ------
+    InputFileError
+        ``colors: scan`` and a scan without colours (named).
     """
     from pxr import Gf
 
@@ -75,6 +87,7 @@ def export_plant_animation(
     pairs = [PointPairs.from_arrays(read_npz(path)) for path in transports]
     segments = [read_npz(path, ["points", "segments"]) for path in segment_arrays]
     labels = [arrays["segments"] for arrays in segments]
+    scan_colors = _scan_colors(settings.get("colors", "segments"), scan_arrays, summary)
     colors = propagate_segment_colors(labels, pairs)
     palette = segment_colors(int(max(c.max(initial=-1) for c in colors)) + 1)
     width = settings["point_width_factor"] * _median_spacing(segments[0]["points"])
@@ -83,14 +96,7 @@ def export_plant_animation(
     offsets = np.cumsum([0] + [len(p) for p in pairs])
     samples = []
     for interval, interval_pairs in enumerate(pairs):
-        start, end = pair_colors(
-            palette,
-            colors[interval],
-            colors[interval + 1],
-            labels[interval],
-            labels[interval + 1],
-            interval_pairs,
-        )
+        start, end = _colors_of(palette, colors, labels, scan_colors, interval, interval_pairs)
         ids = offsets[interval] + np.arange(len(interval_pairs))
         steps = [(float(f.number), f.t) for f in schedule if f.interval == interval and f.t < 1.0]
         steps.append((scan_codes[interval + 1] - INTERVAL_END_OFFSET, 1.0))
@@ -107,7 +113,7 @@ def export_plant_animation(
             )
     last_pairs = pairs[-1]
     reached = last_pairs.target_point >= 0
-    _, end = pair_colors(palette, colors[-2], colors[-1], labels[-2], labels[-1], last_pairs)
+    _, end = _colors_of(palette, colors, labels, scan_colors, len(pairs) - 1, last_pairs)
     samples.append(
         PointSample(
             scan_codes[-1],
@@ -155,6 +161,7 @@ def export_plant_animation(
             "up_axis": summary["up_axis"],
             "local_origin": origin,
             "alignment_warnings": alignment_warnings,
+            "colors": settings.get("colors", "segments"),
             "segment_colors": len(palette),
             "validation": "pxr.UsdValidation: no errors; every per-point array read back",
         },
@@ -165,6 +172,47 @@ def export_plant_animation(
         len(samples),
         [len(p) for p in pairs],
         time.perf_counter() - started,
+    )
+
+
+def _scan_colors(mode: str, scan_arrays, summary) -> list[np.ndarray] | None:
+    """Each scan's colours for ``colors: scan``; None for segment colours."""
+    if mode == "segments":
+        return None
+    if mode != "scan":
+        raise ValueError(f"settings['colors']: expected 'segments' or 'scan', received {mode!r}")
+    if scan_arrays is None or len(scan_arrays) != len(summary["scans"]):
+        raise ValueError(
+            f"scan_arrays: expected {len(summary['scans'])} ingested scans for colors: scan, "
+            f"received {None if scan_arrays is None else len(scan_arrays)}"
+        )
+    found = []
+    for path, scan in zip(scan_arrays, summary["scans"], strict=True):
+        arrays = read_npz(path)
+        if "colors" not in arrays:
+            raise InputFileError(scan["source"], COLORLESS_SCAN)
+        found.append(arrays["colors"])
+    return found
+
+
+# The message for export.colors: scan and a scan without colours (check-config gives it too).
+COLORLESS_SCAN = (
+    "export.colors is 'scan', but this scan has no colours; expected red green blue in the "
+    "file (or set export.colors: segments)"
+)
+
+
+def _colors_of(palette, colors, labels, scan_colors, interval, pairs):
+    """Start and end colours of one interval's pairs: segment colours or the scans' own."""
+    if scan_colors is not None:
+        return scan_pair_colors(pairs, scan_colors[interval], scan_colors[interval + 1])
+    return pair_colors(
+        palette,
+        colors[interval],
+        colors[interval + 1],
+        labels[interval],
+        labels[interval + 1],
+        pairs,
     )
 
 

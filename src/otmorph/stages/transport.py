@@ -11,8 +11,8 @@ import numpy as np
 from otmorph.io.artifacts import read_npz, write_json, write_npz
 from otmorph.io.segmentation import segmentation_from_arrays
 from otmorph.plants.interpolate import PointPairs, frame_schedule, interpolate
+from otmorph.plants.segment_colors import scan_pair_colors
 from otmorph.plants.segment_transport import MatchProblem, TransportSettings, transport_matches
-from otmorph.render.segmentation_figure import segment_colors
 from otmorph.stages.logs import Progress, stage_logger
 
 
@@ -148,7 +148,7 @@ def write_frames(
     intervals = []
     for interval, path in enumerate(transports):
         pairs = PointPairs.from_arrays(read_npz(path))
-        start_color, end_color = _pair_colors(pairs, colors[interval], colors[interval + 1])
+        start_color, end_color = scan_pair_colors(pairs, colors[interval], colors[interval + 1])
         intervals.append({"interval": interval, "points": len(pairs)})
         for frame in (f for f in schedule if f.interval == interval):
             key = f"{frame.number:04d}"
@@ -183,15 +183,3 @@ def write_frames(
         [i["points"] for i in intervals],
         time.perf_counter() - started,
     )
-
-
-def _pair_colors(pairs: PointPairs, colors_p, colors_q):
-    """Start and end colours (k, 3): the scans' own, or one colour per match."""
-    if colors_p is not None and colors_q is not None:
-        start = np.asarray(colors_p, dtype=np.float64)[pairs.source_point]
-        end = np.asarray(colors_q, dtype=np.float64)[np.maximum(pairs.target_point, 0)]
-        end = np.where((pairs.target_point < 0)[:, None], start, end)
-        return start, end
-    palette = segment_colors(int(pairs.match.max(initial=-1)) + 1)
-    color = palette[pairs.match] if len(pairs) else np.zeros((0, 3))
-    return color, color
