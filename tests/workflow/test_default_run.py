@@ -474,3 +474,29 @@ def test_evaluation_is_written_for_every_sequence(default_run):
     # segments beats one transport over the whole plant on both distances (thesis Fig. 4.3)
     sapling = json.loads((default_run / "results/plants/sapling/evaluation.json").read_text())
     assert sapling["segmentwise_better_on_both_distances"]
+
+
+def test_the_cli_frames_and_evaluate_give_the_workflows_bytes(default_run, tmp_path):
+    from otmorph.cli import main
+    from otmorph.io.artifacts import sha256_file
+
+    plants = default_run / "results/plants/sapling"
+    times = [str(scan["time"]) for scan in read_json(plants / "ingest/sequence.json")["scans"]]
+    count = len(times)
+    scans = [str(plants / f"ingest/scan_{index:03d}.npz") for index in range(count)]
+    successive = [str(plants / f"transport/{i:03d}_{i + 1:03d}.npz") for i in range(count - 1)]
+    skips = [str(plants / f"transport/{i:03d}_{i + 2:03d}.npz") for i in range(count - 2)]
+    truths = [
+        str(default_run / f"resources/synthetic/plants/sapling/scan_{i:03d}.truth.npz")
+        for i in range(count)
+    ]
+    frames = ["--transports", *successive, "--scans", *scans, "--times", *times]
+    assert main(["frames", *frames, "--output-arrays", str(tmp_path / "f.npz"),
+                 "--output-summary", str(tmp_path / "f.json")]) == 0  # fmt: skip
+    assert sha256_file(tmp_path / "f.npz") == sha256_file(plants / "frames/frames.npz")
+    evaluate = [str(plants / "align/aligned.npz"), "--align-summary",
+                str(plants / "align/align.json"), "--transports", *skips, "--times", *times,
+                "--threads", "2", "--truths", *truths]  # fmt: skip
+    assert main(["evaluate", *evaluate, "--output-summary", str(tmp_path / "e.json"),
+                 "--output-picture", str(tmp_path / "e.png")]) == 0  # fmt: skip
+    assert sha256_file(tmp_path / "e.json") == sha256_file(plants / "evaluation.json")

@@ -1,16 +1,18 @@
 """The leave-one-out evaluation picture: reconstructions coloured by their error.
 
-One row per reconstructed scan; left the segment-wise reconstruction, right
-the no-segmentation baseline, each in two side views, every point coloured
-by its distance to the nearest point of the scan (dark blue = 0, through
-green and yellow, to red = the row's largest distance of either method), so
-the torn leaves of the baseline stand out.
+One row per reconstructed scan, titled with the scan and its time; left the
+segment-wise reconstruction, right the no-segmentation baseline, each in two
+side views, every point coloured by its distance to the nearest point of the
+scan (dark blue = 0, through green and yellow, to red = the largest distance
+of either method in any row), so the torn leaves of the baseline stand out.
+A colour bar under the rows gives the scale in unit-cube units.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from otmorph.render.annotations import TEXT_HEIGHT, colour_bar, text_strip
 from otmorph.render.point_views import SideViews
 
 SEPARATOR = 6
@@ -25,7 +27,9 @@ def error_colors(distances: np.ndarray, largest: float) -> np.ndarray:
     return (1 - fraction) * stops[lower] + fraction * stops[lower + 1]
 
 
-def evaluation_figure(rows, up_axis: str = "z", size: int = 240) -> np.ndarray:
+def evaluation_figure(
+    rows, up_axis: str = "z", size: int = 240, titles=None, scale: float = 1.0
+) -> np.ndarray:
     """Render the picture.
 
     Parameters
@@ -36,23 +40,47 @@ def evaluation_figure(rows, up_axis: str = "z", size: int = 240) -> np.ndarray:
     up_axis : {"x", "y", "z"}
     size : int
         Pixels per square view.
+    titles : list of str, optional
+        One title per row (default "scan 1", "scan 2", …).
+    scale : float
+        Unit-cube units per scan unit, for the colour bar's labels.
 
     Returns
     -------
-    (rows × size + gaps, 4 × size + gap, 3) float64 in [0, 1]
+    (height, 4 × size + gap, 3) float64 in [0, 1]
     """
     if not rows:
         raise ValueError("rows: expected at least one reconstructed scan, received none")
-    images = []
-    for scan, segmentwise, segmentwise_distances, baseline, baseline_distances in rows:
+    titles = titles or [f"scan {index + 1}" for index in range(len(rows))]
+    if len(titles) != len(rows):
+        raise ValueError(f"titles: expected {len(rows)} (one per row), received {len(titles)}")
+    largest = max(float(max(row[2].max(), row[4].max())) for row in rows)
+    width = 4 * size + SEPARATOR
+    half = 2 * size
+    header = np.concatenate(
+        [
+            text_strip("segment-wise (two side views)", half),
+            np.ones((TEXT_HEIGHT, SEPARATOR, 3)),
+            text_strip("one global transport, the baseline", half),
+        ],
+        axis=1,
+    )
+    parts = [header]
+    for title, (scan, segmentwise, segmentwise_distances, baseline, baseline_distances) in zip(
+        titles, rows, strict=True
+    ):
         side = SideViews(np.concatenate([scan, segmentwise, baseline]), up_axis, size)
-        largest = float(max(segmentwise_distances.max(), baseline_distances.max()))
         left = side.draw(segmentwise, error_colors(segmentwise_distances, largest))
         right = side.draw(baseline, error_colors(baseline_distances, largest))
         gap = np.ones((size, SEPARATOR, 3))
-        images.append(np.concatenate([*left, gap, *right], axis=1))
-    width = images[0].shape[1]
-    spaced = []
-    for image in images:
-        spaced += [image, np.ones((SEPARATOR, width, 3))]
-    return np.concatenate(spaced[:-1], axis=0)
+        parts += [text_strip(title, width), np.concatenate([*left, gap, *right], axis=1)]
+    parts.append(
+        colour_bar(
+            lambda values: error_colors(values, 1.0),
+            width,
+            "0",
+            f"{largest * scale:.3g}",
+            "distance of each point to the nearest point of the real scan (unit cube)",
+        )
+    )
+    return np.concatenate(parts, axis=0)

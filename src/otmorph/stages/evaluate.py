@@ -146,7 +146,12 @@ def evaluate_sequence(
             "summary": _pooled(records),
         },
     )
-    write_png(output_picture, evaluation_figure(picture_rows, up_axis))
+    titles = [
+        f"scan {r['scan']} (time {times[r['scan']]:g}) rebuilt from scans {r['from'][0]} and "
+        f"{r['from'][1]} at t = {r['t']:.2f}"
+        for r in records
+    ]
+    write_png(output_picture, evaluation_figure(picture_rows, up_axis, titles=titles, scale=scale))
     stage_logger().info(
         "%d reconstructions in %.2f s; segment-wise better than the baseline on both distances: %s",
         len(records),
