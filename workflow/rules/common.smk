@@ -42,20 +42,34 @@ def scan_input(wildcards):
     return scan_entry(wildcards)["path"]
 
 
-def scan_summaries(wildcards):
-    return expand(
-        "results/plants/{sequence}/ingest/scan_{index}.json",
-        sequence=wildcards.sequence,
-        index=scan_indices(wildcards.sequence),
-    )
+def per_scan(pattern):
+    """An input function: ``pattern`` ({sequence}, {index}) for every scan of the sequence."""
+
+    def paths(wildcards):
+        return expand(
+            pattern,
+            sequence=wildcards.sequence,
+            index=scan_indices(wildcards.sequence),
+        )
+
+    return paths
 
 
-def scan_arrays(wildcards):
-    return expand(
-        "results/plants/{sequence}/ingest/scan_{index}.npz",
-        sequence=wildcards.sequence,
-        index=scan_indices(wildcards.sequence),
-    )
+scan_summaries = per_scan("results/plants/{sequence}/ingest/scan_{index}.json")
+scan_arrays = per_scan("results/plants/{sequence}/ingest/scan_{index}.npz")
+segment_arrays = per_scan("results/plants/{sequence}/segment/scan_{index}.npz")
+
+
+def animation_file(wildcards):
+    """The sequence's USD animation, in its configured format."""
+    usd_format = config["plants"][wildcards.sequence]["export"]["format"]
+    return f"results/plants/{wildcards.sequence}/animation.{usd_format}"
+
+
+def source_paint_random_texture(wildcards):
+    """The random texture of the mix's first paint (a mix keeps the source's)."""
+    paint = config["mixes"][wildcards.mix]["paints"][0]
+    return f"results/paints/{paint}/stats/textures/random.exr"
 
 
 def pair_paths(pattern, sequence, step):
@@ -91,26 +105,24 @@ def synthetic_truths(wildcards):
     return [path[: -len(".ply")] + ".truth.npz" for path in paths]
 
 
-def section_setting(section, name):
-    """An input function returning ``config["plants"][sequence][section][name]``."""
+def setting(entries, wildcard, *keys):
+    """An input function: ``entries[<the job's wildcard>][keys[0]][keys[1]]…``.
 
-    def setting(wildcards):
-        return config["plants"][wildcards.sequence][section][name]
+    ``setting(config["plants"], "sequence", "segment", "skeleton")`` gives each
+    job its sequence's skeleton; every rule's params come from the config this way.
+    """
 
-    return setting
+    def value(wildcards):
+        node = entries[getattr(wildcards, wildcard)]
+        for key in keys:
+            node = node[key]
+        return node
+
+    return value
 
 
 def scan_times(wildcards):
     return [scan["time"] for scan in config["plants"][wildcards.sequence]["scans"]]
-
-
-def sequence_setting(name):
-    """An input function returning ``config["plants"][sequence][name]``."""
-
-    def setting(wildcards):
-        return config["plants"][wildcards.sequence][name]
-
-    return setting
 
 
 def align_setting(name):
@@ -124,37 +136,15 @@ def align_setting(name):
     return setting
 
 
+def export_settings(wildcards):
+    """The sequence's ``export`` entry, ``meters_per_unit`` resolved from ``units``."""
+    return otmorph_config.export_settings(config["plants"][wildcards.sequence])
+
+
 def synthetic_plant_times(wildcards):
     return [
         scan["time"] for scan in config["plants"][wildcards.synthetic_sequence]["scans"]
     ]
-
-
-def synthetic_plant_setting(name):
-    def setting(wildcards):
-        return SYNTHETIC["plants"][wildcards.synthetic_sequence][name]
-
-    return setting
-
-
-def synthetic_paint_setting(name):
-    def setting(wildcards):
-        return SYNTHETIC["paints"][wildcards.synthetic_paint][name]
-
-    return setting
-
-
-def paint_input(wildcards):
-    return config["paints"][wildcards.paint]["path"]
-
-
-def paint_setting(name):
-    """An input function returning ``config["paints"][paint][name]``."""
-
-    def setting(wildcards):
-        return config["paints"][wildcards.paint][name]
-
-    return setting
 
 
 def mix_paint_paths(pattern):
@@ -167,15 +157,6 @@ def mix_paint_paths(pattern):
         ]
 
     return paths
-
-
-def mix_setting(name):
-    """An input function returning ``config["mixes"][mix][name]``."""
-
-    def setting(wildcards):
-        return config["mixes"][wildcards.mix][name]
-
-    return setting
 
 
 def realisation_weights(wildcards):

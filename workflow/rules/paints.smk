@@ -3,7 +3,7 @@
 
 rule paint_ingest:
     input:
-        paint=paint_input,
+        paint=setting(config["paints"], "paint", "path"),
     output:
         arrays="results/paints/{paint}/ingest/flakes.npz",
         summary="results/paints/{paint}/ingest/paint.json",
@@ -46,7 +46,7 @@ rule paint_stats:
         mem_mb=4000,
         runtime=30,
     params:
-        settings=paint_setting("statistics"),
+        settings=setting(config["paints"], "paint", "statistics"),
         seed=config["seed"],
     script:
         "../../scripts/paint_stats.py"
@@ -58,9 +58,7 @@ rule paint_mix:
         ingests=mix_paint_paths("results/paints/{paint}/ingest/flakes.npz"),
         paint_summaries=mix_paint_paths("results/paints/{paint}/ingest/paint.json"),
         statistics_summaries=mix_paint_paths("results/paints/{paint}/stats/stats.json"),
-        random=lambda wildcards: "results/paints/{paint}/stats/textures/random.exr".format(
-            paint=config["mixes"][wildcards.mix]["paints"][0]
-        ),
+        random=source_paint_random_texture,
     output:
         material="results/mixes/{mix}/material.npz",
         summary="results/mixes/{mix}/material.json",
@@ -78,8 +76,8 @@ rule paint_mix:
         mem_mb=2000,
         runtime=10,
     params:
-        names=mix_setting("paints"),
-        solver=mix_setting("solver"),
+        names=setting(config["mixes"], "mix", "paints"),
+        solver=setting(config["mixes"], "mix", "solver"),
     script:
         "../../scripts/paint_mix.py"
 
@@ -104,7 +102,7 @@ rule paint_ramp:
         mem_mb=2000,
         runtime=10,
     params:
-        mode=mix_setting("mode"),
+        mode=setting(config["mixes"], "mix", "mode"),
     script:
         "../../scripts/paint_ramp.py"
 
@@ -130,7 +128,7 @@ rule paint_realise:
         runtime=5,
     params:
         weights=realisation_weights,
-        mode=mix_setting("mode"),
+        mode=setting(config["mixes"], "mix", "mode"),
     script:
         "../../scripts/paint_realise.py"
 
@@ -234,6 +232,6 @@ rule mix_render:
         mem_mb=2000,
         runtime=10,
     params:
-        mode=mix_setting("mode"),
+        mode=setting(config["mixes"], "mix", "mode"),
     script:
         "../../scripts/mix_render.py"

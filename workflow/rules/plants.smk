@@ -16,8 +16,9 @@ rule ingest_scan:
         mem_mb=2000,
         runtime=10,
     params:
-        labels=sequence_setting("labels"),
-        mesh_samples=sequence_setting("mesh_samples"),
+        labels=setting(config["plants"], "sequence", "labels"),
+        mesh_samples=setting(config["plants"], "sequence", "mesh_samples"),
+        columns=setting(config["plants"], "sequence", "columns"),
         seed=config["seed"],
     script:
         "../../scripts/ingest_scan.py"
@@ -38,9 +39,9 @@ rule ingest_sequence:
         runtime=5,
     params:
         times=scan_times,
-        up_axis=sequence_setting("up_axis"),
-        labels=sequence_setting("labels"),
-        max_size_ratio=sequence_setting("max_size_ratio"),
+        up_axis=setting(config["plants"], "sequence", "up_axis"),
+        labels=setting(config["plants"], "sequence", "labels"),
+        max_size_ratio=setting(config["plants"], "sequence", "max_size_ratio"),
     script:
         "../../scripts/ingest_sequence.py"
 
@@ -66,7 +67,7 @@ rule align:
         mem_mb=4000,
         runtime=30,
     params:
-        up_axis=sequence_setting("up_axis"),
+        up_axis=setting(config["plants"], "sequence", "up_axis"),
         method=align_setting("method"),
         on_failure=align_setting("on_failure"),
         seed=config["seed"],
@@ -96,9 +97,9 @@ rule segment:
         mem_mb=8000,
         runtime=30,
     params:
-        labels=sequence_setting("labels"),
-        up_axis=sequence_setting("up_axis"),
-        settings=sequence_setting("segment"),
+        labels=setting(config["plants"], "sequence", "labels"),
+        up_axis=setting(config["plants"], "sequence", "up_axis"),
+        settings=setting(config["plants"], "sequence", "segment"),
     script:
         "../../scripts/segment.py"
 
@@ -119,10 +120,10 @@ rule hierarchy_match:
         mem_mb=4000,
         runtime=30,
     params:
-        labels=sequence_setting("labels"),
-        up_axis=sequence_setting("up_axis"),
-        skeleton=section_setting("segment", "skeleton"),
-        settings=sequence_setting("match"),
+        labels=setting(config["plants"], "sequence", "labels"),
+        up_axis=setting(config["plants"], "sequence", "up_axis"),
+        skeleton=setting(config["plants"], "sequence", "segment", "skeleton"),
+        settings=setting(config["plants"], "sequence", "match"),
     script:
         "../../scripts/hierarchy_match.py"
 
@@ -145,8 +146,8 @@ rule ot_solve:
         mem_mb=8000,
         runtime=60,
     params:
-        settings=sequence_setting("transport"),
-        decay=section_setting("match", "decay"),
+        settings=setting(config["plants"], "sequence", "transport"),
+        decay=setting(config["plants"], "sequence", "match", "decay"),
     script:
         "../../scripts/ot_solve.py"
 
@@ -168,7 +169,7 @@ rule frames:
         runtime=30,
     params:
         times=scan_times,
-        frames_per_time_unit=sequence_setting("frames_per_time_unit"),
+        frames_per_time_unit=setting(config["plants"], "sequence", "frames_per_time_unit"),
     script:
         "../../scripts/frames.py"
 
@@ -176,13 +177,10 @@ rule frames:
 rule plant_export:
     input:
         transports=successive_transports,
-        segments=lambda wildcards: expand(
-            "results/plants/{sequence}/segment/scan_{index}.npz",
-            sequence=wildcards.sequence,
-            index=scan_indices(wildcards.sequence),
-        ),
+        segments=segment_arrays,
         sequence="results/plants/{sequence}/ingest/sequence.json",
         align="results/plants/{sequence}/align/align.json",
+        scans=scan_arrays,
     output:
         usd="results/plants/{sequence}/animation.{usd_format}",
         summary="results/plants/{sequence}/animation.{usd_format}.json",
@@ -195,18 +193,15 @@ rule plant_export:
         mem_mb=8000,
         runtime=30,
     params:
-        frames_per_time_unit=sequence_setting("frames_per_time_unit"),
-        settings=sequence_setting("export"),
+        frames_per_time_unit=setting(config["plants"], "sequence", "frames_per_time_unit"),
+        settings=export_settings,
     script:
         "../../scripts/plant_export.py"
 
 
 rule plant_render:
     input:
-        animation=lambda wildcards: "results/plants/{sequence}/animation.{format}".format(
-            sequence=wildcards.sequence,
-            format=config["plants"][wildcards.sequence]["export"]["format"],
-        ),
+        animation=animation_file,
     output:
         frames=directory("results/plants/{sequence}/render/frames"),
         gif=report(
@@ -269,7 +264,7 @@ rule evaluate:
         runtime=60,
     params:
         times=scan_times,
-        settings=sequence_setting("transport"),
-        up_axis=sequence_setting("up_axis"),
+        settings=setting(config["plants"], "sequence", "transport"),
+        up_axis=setting(config["plants"], "sequence", "up_axis"),
     script:
         "../../scripts/evaluate.py"

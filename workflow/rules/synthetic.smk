@@ -16,11 +16,11 @@ rule synthetic_plant_scan:
         runtime=10,
     params:
         times=synthetic_plant_times,
-        preset=synthetic_plant_setting("preset"),
-        seed=synthetic_plant_setting("seed"),
-        labels=synthetic_plant_setting("labels"),
-        decay=synthetic_plant_setting("decay"),
-        displace=synthetic_plant_setting("displace"),
+        preset=setting(SYNTHETIC["plants"], "synthetic_sequence", "preset"),
+        seed=setting(SYNTHETIC["plants"], "synthetic_sequence", "seed"),
+        labels=setting(SYNTHETIC["plants"], "synthetic_sequence", "labels"),
+        decay=setting(SYNTHETIC["plants"], "synthetic_sequence", "decay"),
+        displace=setting(SYNTHETIC["plants"], "synthetic_sequence", "displace"),
     script:
         "../../scripts/synthetic_plant_scan.py"
 
@@ -37,8 +37,8 @@ rule synthetic_paint:
         mem_mb=2000,
         runtime=10,
     params:
-        model=synthetic_paint_setting("model"),
-        preset=synthetic_paint_setting("preset"),
-        seed=synthetic_paint_setting("seed"),
+        model=setting(SYNTHETIC["paints"], "synthetic_paint", "model"),
+        preset=setting(SYNTHETIC["paints"], "synthetic_paint", "preset"),
+        seed=setting(SYNTHETIC["paints"], "synthetic_paint", "seed"),
     script:
         "../../scripts/synthetic_paint.py"
