@@ -17,13 +17,12 @@ import yaml
 
 from otmorph.config import config_errors
 from tests.workflow.test_bad_input import (
-    _NO_LAZ_BACKEND,
     CONFIG_CASES,
     MIX_CASES,
     PAINT_CASES,
     SCAN_CASES,
-    _add_cases,
     _valid_project,
+    write_catalogue,
 )
 
 # Refusals of the ingest stages are input problems; whether scans align is found by aligning.
@@ -44,12 +43,7 @@ def _check_config(folder, env=None) -> subprocess.CompletedProcess:
 @pytest.fixture(scope="module")
 def catalogue(tmp_path_factory):
     folder = tmp_path_factory.mktemp("check_catalogue")
-    config = _valid_project(folder)
-    files = _add_cases(folder, config)
-    (folder / "c.yaml").write_text(yaml.safe_dump(config))
-    stub = folder / "no_laz_backend"  # as the workflow catalogue runs: no LAZ backend
-    stub.mkdir()
-    (stub / "lazrs.py").write_text(_NO_LAZ_BACKEND)
+    files, stub = write_catalogue(folder)  # as the workflow catalogue runs: no LAZ backend
     result = _check_config(folder, {"PYTHONPATH": os.pathsep.join([str(stub), *sys.path])})
     return folder, files, result
 

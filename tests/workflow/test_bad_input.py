@@ -517,16 +517,23 @@ def reference(tmp_path_factory):
     return _valid_checksums(folder)
 
 
-@pytest.fixture(scope="module")
-def catalogue(tmp_path_factory):
-    """The valid project with every case beside it, run once with --keep-going."""
-    folder = tmp_path_factory.mktemp("catalogue")
+def write_catalogue(folder: Path) -> tuple[dict[str, str], Path]:
+    """The valid project, every case beside it and ``c.yaml``; the files the cases name, and a
+    folder to put on PYTHONPATH for a machine without a LAZ backend."""
     config = _valid_project(folder)
     files = _add_cases(folder, config)
     (folder / "c.yaml").write_text(yaml.safe_dump(config))
     stub = folder / "no_laz_backend"
     stub.mkdir()
     (stub / "lazrs.py").write_text(_NO_LAZ_BACKEND)
+    return files, stub
+
+
+@pytest.fixture(scope="module")
+def catalogue(tmp_path_factory):
+    """The valid project with every case beside it, run once with --keep-going."""
+    folder = tmp_path_factory.mktemp("catalogue")
+    files, stub = write_catalogue(folder)
     result = run_snakemake(
         folder,
         "--configfile",
