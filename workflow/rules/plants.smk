@@ -169,7 +169,9 @@ rule frames:
         runtime=30,
     params:
         times=scan_times,
-        frames_per_time_unit=setting(config["plants"], "sequence", "frames_per_time_unit"),
+        frames_per_time_unit=setting(
+            config["plants"], "sequence", "frames_per_time_unit"
+        ),
     script:
         "../../scripts/frames.py"
 
@@ -193,7 +195,9 @@ rule plant_export:
         mem_mb=8000,
         runtime=30,
     params:
-        frames_per_time_unit=setting(config["plants"], "sequence", "frames_per_time_unit"),
+        frames_per_time_unit=setting(
+            config["plants"], "sequence", "frames_per_time_unit"
+        ),
         settings=export_settings,
     script:
         "../../scripts/plant_export.py"
