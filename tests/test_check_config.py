@@ -23,6 +23,7 @@ from tests.workflow.test_bad_input import (
     SCAN_CASES,
     _valid_project,
     write_catalogue,
+    write_config_case,
 )
 
 # Refusals of the ingest stages are input problems; whether scans align is found by aligning.
@@ -94,10 +95,7 @@ def test_nothing_else_is_reported_and_nothing_runs(catalogue):
 
 @pytest.mark.parametrize("case", sorted(CONFIG_CASES))
 def test_a_refused_config_is_reported_with_the_runs_message(tmp_path, case):
-    edit, message = CONFIG_CASES[case]
-    config = _valid_project(tmp_path)
-    edit(config)
-    (tmp_path / "c.yaml").write_text(yaml.safe_dump(config))
+    message = write_config_case(tmp_path, case)
     result = _check_config(tmp_path)
     assert result.returncode == 2
     assert message in result.stderr, result.stderr

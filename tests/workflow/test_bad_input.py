@@ -730,12 +730,18 @@ CONFIG_CASES = {
 }
 
 
+def write_config_case(folder: Path, case: str) -> str:
+    """The valid project with config case ``case`` applied, as ``c.yaml``; its message."""
+    edit, message = CONFIG_CASES[case]
+    config = _valid_project(folder)
+    edit(config)
+    (folder / "c.yaml").write_text(yaml.safe_dump(config))
+    return message
+
+
 @pytest.mark.parametrize("case", sorted(CONFIG_CASES))
 def test_bad_config_is_refused_before_anything_runs(tmp_path, case):
-    edit, message = CONFIG_CASES[case]
-    config = _valid_project(tmp_path)
-    edit(config)
-    (tmp_path / "c.yaml").write_text(yaml.safe_dump(config))
+    message = write_config_case(tmp_path, case)
     result = run_snakemake(tmp_path, "--configfile", "c.yaml")
     assert result.returncode != 0
     assert message in result.stdout + result.stderr, (result.stdout + result.stderr)[-3000:]
