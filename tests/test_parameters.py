@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import inspect
 
 import pytest
@@ -20,11 +21,13 @@ from otmorph.parameters import (
     parameters,
 )
 from otmorph.plants.axes import UP_AXES
-from otmorph.plants.correspondence import CANDIDATES
+from otmorph.plants.correspondence import CANDIDATES, correspond
 from otmorph.plants.match import match_segments
 from otmorph.plants.segment import SKELETONS, hierarchy_from_labels, segment_thin_structures
-from otmorph.plants.segment_transport import PREALIGNMENTS, SOLVERS
+from otmorph.plants.segment_transport import PREALIGNMENTS, SOLVERS, TransportSettings
+from otmorph.plants.virtual import virtual_segments
 from otmorph.stages.ingest import ingest_sequence
+from otmorph.stages.plants import align_sequence
 from otmorph.transport import EXACT_SOLVERS, GUIDES, sparse_network_simplex, sparse_sinkhorn
 from tests.conftest import ROOT
 
@@ -56,6 +59,11 @@ LIBRARY_DEFAULTS = [
     ("plants.transport.guide", sparse_network_simplex, "guide"),
     ("plants.transport.coarse_clusters", sparse_sinkhorn, "coarse_clusters"),
     ("plants.transport.coarse_clusters", sparse_network_simplex, "coarse_clusters"),
+    ("plants.match.candidates", correspond, "candidates"),
+    ("plants.match.growth_points", correspond, "growth_points"),
+    ("plants.match.wasserstein_points", correspond, "wasserstein_points"),
+    ("plants.match.decay", virtual_segments, "decay"),
+    ("plants.align.on_failure", align_sequence, "on_failure"),
     ("paints.statistics.max_clusters", paint_statistics, "max_clusters"),
     ("paints.statistics.inverse_cdf_steps", paint_statistics, "inverse_steps"),
     ("paints.statistics.random_size", paint_statistics, "random_size"),
@@ -75,10 +83,17 @@ LIBRARY_CHOICES = [
 ]
 
 
+@pytest.mark.parametrize("name", [field.name for field in dataclasses.fields(TransportSettings)])
+def test_the_transport_settings_defaults_are_the_schemas(name):
+    declared = parameter(f"plants.transport.{name}").default
+    assert getattr(TransportSettings(), name) == declared
+
+
 @pytest.mark.parametrize(("key", "function", "keyword"), LIBRARY_DEFAULTS)
 def test_library_defaults_are_the_schemas(key, function, keyword):
     declared = parameter(key).default
     found = inspect.signature(function).parameters[keyword].default
+    found = list(found) if isinstance(found, tuple) else found  # a tuple default is a list
     assert found == declared, (
         f"{function.__name__}({keyword}={found!r}), schema {key}: {declared!r}"
     )
