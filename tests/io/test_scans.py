@@ -240,3 +240,28 @@ def test_named_columns_must_fit_the_file_and_make_sense(tmp_path, cloud):
     ):
         with pytest.raises(ValueError, match=rf"columns: .*{message}"):
             load_scan(tmp_path / "s.xyz", columns=columns)
+
+
+def test_a_header_row_of_names_says_what_the_columns_hold(tmp_path, cloud, rng):
+    points, labels, colors = cloud
+    intensity = rng.uniform(0, 4000, len(points))
+    rgb = np.round(colors * 255)
+    # CloudCompare's ASCII export, and a LiDAR table with the intensity first
+    rows = [",".join(f"{v:.17g}" for v in row) for row in np.column_stack([points, rgb])]
+    (tmp_path / "cc.txt").write_text("//X,Y,Z,R,G,B\n" + "\n".join(rows) + "\n")
+    table = np.column_stack([intensity, points, labels, rng.random(len(points))])
+    np.savetxt(
+        tmp_path / "i.xyz", table, fmt="%.17g", header="intensity x y z class nx", comments=""
+    )
+    scan = load_scan(tmp_path / "cc.txt")
+    np.testing.assert_allclose(scan.points, points, rtol=1e-15)
+    np.testing.assert_allclose(scan.colors, rgb / 255, atol=1e-6)
+    scan = load_scan(tmp_path / "i.xyz", labels="column")
+    np.testing.assert_array_equal(scan.points, points)  # not the intensity as x
+    np.testing.assert_array_equal(scan.labels, labels)
+    # the config's columns win over the header's names
+    named = load_scan(tmp_path / "i.xyz", columns=["ignore", "y", "x", "z", "ignore", "ignore"])
+    np.testing.assert_array_equal(named.points, points[:, [1, 0, 2]])
+    # names that are not x y z, or do not fit the columns, leave the count to decide
+    np.savetxt(tmp_path / "n.xyz", points, header="a b c", comments="")
+    np.testing.assert_array_equal(load_scan(tmp_path / "n.xyz").points, points)

@@ -20,7 +20,9 @@ Supported inputs (by file suffix):
                           ``x y z``, 4 ``x y z label``, 6 ``x y z r g b`` or 7
                           ``x y z r g b label`` (the label column is read only
                           with ``labels: column``: ``x y z intensity`` is fine
-                          without); ``columns`` names them otherwise
+                          without); a header row of names (``x y z intensity``,
+                          CloudCompare's ``//X,Y,Z,R,G,B``) says what the
+                          columns hold, ``columns`` overrides it
 ``.npy``                  (n, 3) or (n, 4) array, the 4th column a label;
                           ``columns`` names them otherwise
 ``.npz``                  ``points`` (n, 3), optional ``labels`` (n,),
@@ -95,6 +97,7 @@ class _Raw:
     labels: np.ndarray | None = None  # as stored; checked by load_scan when used
     colors: np.ndarray | None = None
     table: np.ndarray | None = None  # a text or .npy table, read by _table_columns
+    header: list[str] | None = None  # the columns a text table's header row names
 
 
 def load_scan(
@@ -223,7 +226,10 @@ def _load_file(path: Path, mesh_samples: int, seed: int, columns: list[str] | No
     if path.stat().st_size == 0:
         raise InputFileError(path, "scan file is empty (0 bytes)")
     raw = loader(path, mesh_samples, seed)
-    return raw if raw.table is None else _table_columns(path, raw.table, columns)
+    if raw.table is None:
+        return raw
+    # the config's names first, then the file's own header row, then the column count
+    return _table_columns(path, raw.table, columns if columns is not None else raw.header)
 
 
 def _load_ply(path: Path, mesh_samples: int, seed: int) -> _Raw:
@@ -259,8 +265,10 @@ def _load_text(path: Path, mesh_samples: int, seed: int) -> _Raw:
     if not rows:
         raise InputFileError(path, "scan file holds no points (only blank or comment lines)")
     delimiter = "," if "," in rows[0] else None
+    header = None
     if rows and not any(_is_number(word) for word in rows[0].split(delimiter)):
-        rows = rows[1:]  # a header row (x y z ...): its names are not needed
+        header = header_columns(rows[0].split(delimiter))  # x y z …, CloudCompare's //X,Y,Z
+        rows = rows[1:]
         if not rows:
             raise InputFileError(path, "scan file holds a header row and no points")
     widths = {len(row.split(delimiter)) for row in rows[:1000]}
@@ -276,7 +284,32 @@ def _load_text(path: Path, mesh_samples: int, seed: int) -> _Raw:
             f"cannot read numeric columns ({error}); only the first line may be a header "
             "row of names",
         ) from None
-    return _Raw(table[:, :0], table=table)
+    if header is not None and len(header) != table.shape[1]:
+        header = None  # names that do not fit the columns say nothing
+    return _Raw(table[:, :0], table=table, header=header)
+
+
+# What a header row's names mean (lower case, without a leading // or #); other names are
+# read past as ignore.
+_HEADER_NAMES = {
+    **{name: name for name in COLUMN_NAMES},
+    "r": "red", "g": "green", "b": "blue",
+    "labels": "label", "class": "label", "classification": "label", "segment": "label",
+    "scalar_label": "label", "i": "intensity", "scalar_intensity": "intensity",
+    "reflectance": "intensity",
+}  # fmt: skip
+
+
+def header_columns(names: list[str]) -> list[str] | None:
+    """The ``columns`` a header row of names spells, or None when it does not name x, y and z.
+
+    ``["//X", "Y", "Z", "R", "G", "B", "Nx"]`` → ``[x, y, z, red, green, blue, ignore]``.
+    """
+    columns = []
+    for name in names:
+        key = name.strip().lstrip("/#").strip().lower()
+        columns.append(_HEADER_NAMES.get(key, "ignore"))
+    return None if column_problem(columns) else columns
 
 
 def _load_npy(path: Path, mesh_samples: int, seed: int) -> _Raw:
