@@ -12,6 +12,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import yaml
 
@@ -151,3 +152,16 @@ def test_settings_that_the_other_choices_leave_unused_are_noted(tmp_path):
     assert len(notes) == 2, result.stdout
     assert "plants.good.segment.root is set, but applies to labelled scans only" in notes[0]
     assert "plants.good.transport.tolerance is set, but applies to sinkhorn only" in notes[1]
+
+
+def test_a_plant_too_large_for_its_unit_is_noted(tmp_path, rng):
+    config = _valid_project(tmp_path)
+    for day in range(2):  # a 100 mm plant written in millimetres, the config saying metres
+        np.savetxt(tmp_path / "good" / f"{day}.xyz", rng.normal(size=(100, 3)) * 40.0)
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(config))
+    result = _check_config(tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "if its coordinates are millimetres, set units: mm" in result.stdout
+    config["plants"]["good"]["units"] = "mm"
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(config))
+    assert "set units: mm" not in _check_config(tmp_path).stdout

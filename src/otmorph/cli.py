@@ -383,14 +383,14 @@ def _hierarchy_match(arguments):
 
 def _check_config(arguments) -> int:
     """Print every problem of the config and its inputs once; 2 when there is any."""
-    from otmorph.stages.check import project_notes, project_problems
+    from otmorph.stages.check import check_project
 
-    config, problems = project_problems(arguments.config)
+    found = check_project(arguments.config)
+    config, problems = found.config, found.problems
     for problem in problems:
         print(f"otmorph check-config: error: {problem}", file=sys.stderr)
-    if config is not None:
-        for note in project_notes(arguments.config):
-            print(f"otmorph check-config: note: {note}")
+    for note in found.notes:
+        print(f"otmorph check-config: note: {note}")
     if problems:
         count = len(problems)
         print(f"{arguments.config}: {count} problem{'s' * (count > 1)}", file=sys.stderr)
