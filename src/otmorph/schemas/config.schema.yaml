@@ -8,7 +8,7 @@ type: object
 additionalProperties: false
 properties:
   seed:
-    description: Seed of every random choice the workflow makes (mesh surface sampling).
+    description: Seed of every random choice the workflow makes (mesh surface sampling, the alignment's subsamples and rotations, the paints' random texture).
     type: integer
     minimum: 0
     default: 0
