@@ -7,6 +7,7 @@ import dataclasses
 import inspect
 
 import pytest
+import yaml
 
 from otmorph import config as otmorph_config
 from otmorph.cli import build_parser, main
@@ -179,3 +180,28 @@ def test_params_lists_a_section_and_suggests_for_a_typo(capsys):
     assert format_table(parameters("plants.transport.k")).startswith(
         "plants.<sequence>.transport.k = 15    [integer, ≥ 1]"
     )
+
+
+def _leaves(node, prefix=""):
+    for name, value in node.items():
+        key = f"{prefix}.{name}" if prefix else str(name)
+        if isinstance(value, dict) and value:
+            yield from _leaves(value, key)
+        else:
+            yield key, value
+
+
+def test_the_config_example_shows_every_parameter_at_its_default():
+    text = (ROOT / "docs" / "config.md").read_text(encoding="utf-8")
+    example = yaml.safe_load(text.split("```yaml\n", 1)[1].split("```", 1)[0])
+    shown = dict(_leaves(example))
+    for declared in parameters():
+        if declared.key.endswith("[]." + declared.name) or declared.default is REQUIRED:
+            continue  # the scans, paths and paint names are examples
+        if declared.key == "plants.<sequence>.align":  # the shorthand, shown as icp
+            assert shown[declared.key] == declared.default
+            continue
+        if declared.key.startswith("plants.<sequence>.align."):
+            continue  # shown in the comment beside the shorthand
+        assert declared.key in shown, declared.key
+        assert shown[declared.key] == declared.default, declared.key
