@@ -113,7 +113,9 @@ def test_mesh_without_faces_is_refused(tmp_path):
         ("ragged.xyz", "1 2 3\n1 2 3 4\n", "differing column counts"),
         ("words.xyz", "1 2 x\n", "numeric"),
         ("float_label.xyz", "1 2 3 0.5\n", "non-integer"),
-        ("scan.csv", "1,2,3\n", "unsupported scan format"),
+        ("scan.ptx", "1,2,3\n", "unsupported scan format"),
+        ("only_counts.pts", "5\n7\n", "PTS file holds no points"),
+        ("five.pts", "3\n1 2 3 4 5\n", "expected 3, 4, 6 or 7 PTS columns"),
         ("scan.las", "1 2 3\n", "not a readable LAS/LAZ file"),
         ("scan.e57", "1 2 3\n", "not a readable E57 file"),
     ],
@@ -265,3 +267,27 @@ def test_a_header_row_of_names_says_what_the_columns_hold(tmp_path, cloud, rng):
     # names that are not x y z, or do not fit the columns, leave the count to decide
     np.savetxt(tmp_path / "n.xyz", points, header="a b c", comments="")
     np.testing.assert_array_equal(load_scan(tmp_path / "n.xyz").points, points)
+
+
+@pytest.mark.parametrize(("suffix", "delimiter"), [(".csv", ","), (".csv", ";"), (".asc", "\t")])
+def test_csv_and_ascii_tables_with_any_common_delimiter(tmp_path, cloud, suffix, delimiter):
+    points = cloud[0]
+    np.savetxt(tmp_path / f"s{suffix}", points, fmt="%.17g", delimiter=delimiter,
+               header=delimiter.join("XYZ"), comments="")  # fmt: skip
+    np.testing.assert_array_equal(load_scan(tmp_path / f"s{suffix}").points, points)
+
+
+def test_leica_pts_blocks_with_intensity_and_colours(tmp_path, cloud, rng):
+    points, _, colors = cloud
+    rgb = np.round(colors * 255)
+    intensity = rng.integers(-2048, 2047, len(points))
+    half = len(points) // 2
+    lines = []
+    for block in (slice(0, half), slice(half, None)):  # two scans, each after its count
+        lines.append(str(len(points[block])))
+        for row in np.column_stack([points, intensity, rgb])[block]:
+            lines.append(" ".join(f"{value:.17g}" for value in row))
+    (tmp_path / "s.pts").write_text("\n".join(lines) + "\n")
+    scan = load_scan(tmp_path / "s.pts")
+    np.testing.assert_array_equal(scan.points, points)
+    np.testing.assert_allclose(scan.colors, rgb / 255, atol=1e-6)  # not the intensity

@@ -15,14 +15,16 @@ Supported inputs (by file suffix):
 ``.e57``                  every scan of the file through pye57, each moved by
                           its pose, cartesian x y z and colours
 ``.pcd``                  point cloud through open3d (no labels)
-``.xyz``, ``.txt``        text, whitespace or comma separated, ``#`` comments,
-                          an optional header row of names; 3 columns
+``.xyz .txt .csv .asc``   text, comma, semicolon, tab or space separated,
+                          ``#`` comments, an optional header row; 3 columns
                           ``x y z``, 4 ``x y z label``, 6 ``x y z r g b`` or 7
                           ``x y z r g b label`` (the label column is read only
                           with ``labels: column``: ``x y z intensity`` is fine
                           without); a header row of names (``x y z intensity``,
                           CloudCompare's ``//X,Y,Z,R,G,B``) says what the
                           columns hold, ``columns`` overrides it
+``.pts``                  Leica PTS: point-count lines, then ``x y z``
+                          ``[intensity] [r g b]``
 ``.npy``                  (n, 3) or (n, 4) array, the 4th column a label;
                           ``columns`` names them otherwise
 ``.npz``                  ``points`` (n, 3), optional ``labels`` (n,),
@@ -60,12 +62,13 @@ LABEL_MODES = ("none", "column", "parts")
 # The fewest points a rigid alignment, and a segment's orientation, are defined by.
 MIN_DISTINCT_POINTS = 3
 MESH_SUFFIXES = (".obj", ".stl", ".off", ".glb", ".gltf")
-POINT_SUFFIXES = (".ply", ".las", ".laz", ".e57", ".pcd", ".xyz", ".txt", ".npy", ".npz")
+POINT_SUFFIXES = (
+    ".ply", ".las", ".laz", ".e57", ".pcd", ".xyz", ".txt", ".csv", ".asc", ".pts", ".npy", ".npz"
+)  # fmt: skip
 _PLY_LABEL_NAMES = ("label", "labels", "scalar_label", "segment", "class")
 # What a column of a text or .npy table may hold (``columns:``): ignore and intensity are read
 # past, the colours come as a set of three.
 COLUMN_NAMES = ("x", "y", "z", "red", "green", "blue", "label", "intensity", "ignore")
-TABLE_SUFFIXES = (".xyz", ".txt", ".npy")
 
 
 @dataclass(frozen=True)
@@ -259,12 +262,43 @@ def _load_pcd(path: Path, mesh_samples: int, seed: int) -> _Raw:
 
 
 def _load_text(path: Path, mesh_samples: int, seed: int) -> _Raw:
+    return _read_table(path, _text_rows(path))
+
+
+def _load_pts(path: Path, mesh_samples: int, seed: int) -> _Raw:
+    """Leica PTS: each block of points after a line holding its count; x y z [intensity] [r g b]."""
+    rows = [row for row in _text_rows(path) if len(row.split()) != 1]  # the count lines
+    if not rows:
+        raise InputFileError(path, "PTS file holds no points (only point counts)")
+    raw = _read_table(path, rows)
+    layouts = {
+        3: ["x", "y", "z"],
+        4: ["x", "y", "z", "intensity"],
+        6: ["x", "y", "z", "red", "green", "blue"],
+        7: ["x", "y", "z", "intensity", "red", "green", "blue"],
+    }
+    count = raw.table.shape[1]
+    if count not in layouts:
+        raise InputFileError(
+            path,
+            f"expected 3, 4, 6 or 7 PTS columns (x y z [intensity] [r g b]), found {count}; "
+            "name them with the sequence's 'columns:'",
+        )
+    return _Raw(raw.points, table=raw.table, header=layouts[count])
+
+
+def _text_rows(path: Path) -> list[str]:
     text = path.read_text(encoding="utf-8", errors="replace")
     rows = [line.split("#", 1)[0].strip() for line in text.splitlines()]
     rows = [row for row in rows if row]
     if not rows:
         raise InputFileError(path, "scan file holds no points (only blank or comment lines)")
-    delimiter = "," if "," in rows[0] else None
+    return rows
+
+
+def _read_table(path: Path, rows: list[str]) -> _Raw:
+    """A table of numbers from text rows: comma, semicolon, tab or space separated."""
+    delimiter = next((mark for mark in (",", ";", "\t") if mark in rows[0]), None)
     header = None
     if rows and not any(_is_number(word) for word in rows[0].split(delimiter)):
         header = header_columns(rows[0].split(delimiter))  # x y z …, CloudCompare's //X,Y,Z
@@ -610,6 +644,9 @@ _LOADERS: dict[str, Callable[[Path, int, int], _Raw]] = {
     ".pcd": _load_pcd,
     ".xyz": _load_text,
     ".txt": _load_text,
+    ".csv": _load_text,
+    ".asc": _load_text,
+    ".pts": _load_pts,
     ".npy": _load_npy,
     ".npz": _load_npz,
 }

@@ -78,7 +78,7 @@ properties:
             additionalProperties: false
             required: [path, time]
             properties:
-              path: {type: string, minLength: 1, description: "A scan file (.ply, .las, .laz, .e57, .pcd, .xyz, .txt, .npy, .npz, .obj, .stl, .off, .glb, .gltf) or, with labels: parts, a directory of part files."}
+              path: {type: string, minLength: 1, description: "A scan file (.ply, .las, .laz, .e57, .pcd, .xyz, .txt, .csv, .asc, .pts, .npy, .npz, .obj, .stl, .off, .glb, .gltf) or, with labels: parts, a directory of part files."}
               time: {type: number, description: Acquisition time (any unit; frames are spaced by it).}
         labels:
           description: none (geometry only), column (a label column in each file) or parts (a directory of part files per scan).
@@ -87,7 +87,7 @@ properties:
           default: none
         up_axis: {type: string, enum: [x, y, z], default: z, description: The first scan's vertical axis (the frame every scan is aligned into).}
         columns:
-          description: What each column of a text (.xyz, .txt) or .npy scan holds, in order, from x, y, z, red, green, blue, label, intensity, ignore (e.g. [x, y, z, intensity]); null infers it from the count (3 x y z, 4 x y z label, 6 x y z r g b, 7 x y z r g b label). Other formats name their fields themselves.
+          description: What each column of a text (.xyz, .txt, .csv, .asc, .pts) or .npy scan holds, in order, from x, y, z, red, green, blue, label, intensity, ignore (e.g. [x, y, z, intensity]); null infers it from the count (3 x y z, 4 x y z label, 6 x y z r g b, 7 x y z r g b label). Other formats name their fields themselves.
           type: [array, "null"]
           items: {type: string, enum: [x, y, z, red, green, blue, label, intensity, ignore]}
           minItems: 3
