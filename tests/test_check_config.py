@@ -17,6 +17,7 @@ import pytest
 import yaml
 
 from otmorph.config import config_errors
+from otmorph.stages.check import check_project
 from tests.workflow.test_bad_input import (
     CONFIG_CASES,
     MIX_CASES,
@@ -95,11 +96,12 @@ def test_nothing_else_is_reported_and_nothing_runs(catalogue):
 
 
 @pytest.mark.parametrize("case", sorted(CONFIG_CASES))
-def test_a_refused_config_is_reported_with_the_runs_message(tmp_path, case):
+def test_a_refused_config_is_reported_with_the_runs_message(tmp_path, case, monkeypatch):
     message = write_config_case(tmp_path, case)
-    result = _check_config(tmp_path)
-    assert result.returncode == 2
-    assert message in result.stderr, result.stderr
+    monkeypatch.chdir(tmp_path)  # the config's paths are relative to where it runs
+    found = check_project("c.yaml")  # in process: the CLI prints these lines
+    assert found.config is None or found.problems
+    assert len(found.problems) == 1 and message in found.problems[0], found.problems
     assert not (tmp_path / "results").exists()
 
 
