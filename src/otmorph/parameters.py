@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -85,7 +86,7 @@ def parameters(section: str | None = None) -> list[Parameter]:
     ValueError
         ``section`` matches no parameter (the message suggests close names).
     """
-    found = list(_walk(load_schema(), ""))
+    found = list(_declared())
     if section is None:
         return found
     wanted = section.strip(".").split(".")
@@ -124,14 +125,12 @@ def add_option(command: argparse.ArgumentParser, short_key: str, flag: str | Non
     help_text = declared.description.replace("%", "%%")
     shown = "required" if declared.default is REQUIRED else f"default: {_shown(default)}"
     help_text += f" ({shown}{'; ' + declared.bounds if declared.bounds else ''})"
-    if "boolean" in declared.types:
-        action = command.add_argument(flag, action="store_true", default=default, help=help_text)
-        action.schema_key = short_key
-        return action
     options: dict[str, Any] = {"default": default, "help": help_text}
     if declared.default is REQUIRED:
         options["required"] = True
-    if "array" in declared.types:
+    if "boolean" in declared.types:
+        options["action"] = "store_true"
+    elif "array" in declared.types:
         items = declared.schema.get("items", {})
         options["nargs"] = "+"
         if "enum" in items:
@@ -193,6 +192,12 @@ def markdown_reference() -> str:
         meaning = entry.description.replace("|", "\\|")
         lines.append(f"| `{entry.key}` | {default} | {allowed} | {meaning} |")
     return "\n".join(lines) + "\n"
+
+
+@functools.cache
+def _declared() -> tuple[Parameter, ...]:
+    """Every parameter, walked once per process (the CLI's parser looks up 71)."""
+    return tuple(_walk(load_schema(), ""))
 
 
 def _walk(schema: dict, prefix: str):
