@@ -307,25 +307,20 @@ def _ot_solve(arguments):
     }
 
 
-TRANSPORT_KEYS = tuple(
-    f"plants.transport.{name}"
-    for name in (
-        "solver", "k", "epsilon_factor", "tolerance", "max_iterations", "prealign", "guide",
-        "coarse_clusters",
-    )
+TRANSPORT_SETTINGS = (
+    "solver", "k", "epsilon_factor", "tolerance", "max_iterations", "prealign", "guide",
+    "coarse_clusters",
 )  # fmt: skip
 
 
 def _add_transport_options(command) -> None:
-    for key in TRANSPORT_KEYS:
-        add_option(command, key)
+    for name in TRANSPORT_SETTINGS:
+        add_option(command, f"plants.transport.{name}")
 
 
 def _transport_settings(arguments) -> dict:
     """The config's ``transport`` section, from the options :func:`_add_transport_options` adds."""
-    return {
-        key.rsplit(".", 1)[1]: getattr(arguments, key.rsplit(".", 1)[1]) for key in TRANSPORT_KEYS
-    }
+    return {name: getattr(arguments, name) for name in TRANSPORT_SETTINGS}
 
 
 def _frames(arguments):

@@ -87,7 +87,8 @@ def export_plant_animation(
     pairs = [PointPairs.from_arrays(read_npz(path)) for path in transports]
     segments = [read_npz(path, ["points", "segments"]) for path in segment_arrays]
     labels = [arrays["segments"] for arrays in segments]
-    scan_colors = _scan_colors(settings.get("colors", "segments"), scan_arrays, summary)
+    color_mode = settings.get("colors", "segments")
+    scan_colors = _scan_colors(color_mode, scan_arrays, summary)
     colors = propagate_segment_colors(labels, pairs)
     palette = segment_colors(int(max(c.max(initial=-1) for c in colors)) + 1)
     width = settings["point_width_factor"] * _median_spacing(segments[0]["points"])
@@ -161,7 +162,7 @@ def export_plant_animation(
             "up_axis": summary["up_axis"],
             "local_origin": origin,
             "alignment_warnings": alignment_warnings,
-            "colors": settings.get("colors", "segments"),
+            "colors": color_mode,
             "segment_colors": len(palette),
             "validation": "pxr.UsdValidation: no errors; every per-point array read back",
         },
