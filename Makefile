@@ -7,18 +7,23 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.otmorph-installed
 CORES ?= 2
 
-.PHONY: run test setup system-libraries lint goldens benchmark correspondence clean
+.PHONY: run test setup system-libraries browser lint goldens benchmark correspondence clean
 
 run: setup
 	$(BIN)/snakemake --cores $(CORES)
 
-test: setup lint
-	$(BIN)/python -m pytest
+# The viewer pages' tests need a browser: required here, so that none of them is skipped.
+test: setup browser lint
+	OTMORPH_BROWSER_TESTS=required $(BIN)/python -m pytest
 
 setup: system-libraries $(STAMP)
 
 system-libraries:
 	@bash tools/ensure_system_libraries.sh
+
+# Debian's Chromium, which the viewer tests and the viewer benchmark drive headless.
+browser:
+	@bash tools/ensure_system_libraries.sh chromium
 
 # Re-installs only when the lock or the project metadata change.
 $(STAMP): requirements.lock pyproject.toml tools/create_venv.sh

@@ -163,6 +163,61 @@ for _ in range(10):
 FIGURES = {"ms per frame (median of 10)": f"{1e3 * statistics.median(times):.1f}"}
 """
 
+# The mix viewer page (results/mixes/<mix>/viewer.html) in headless Chromium, a 2-paint full
+# mix: every frame sets new weights (t from -0.25 to 1.25), realises them in the page, uploads
+# the box corners and colour table and draws the 512 x 512 sphere, then waits for the GPU.
+# Beside it, the same sphere offscreen (CarPaintRenderer, Mesa), realised in Python each frame.
+CASES["viewer page: 2-paint full mix, weights changed every frame, 512×512 sphere (Chromium)"] = """
+import statistics, time
+import numpy as np
+from playwright.sync_api import sync_playwright
+from otmorph.cli import main
+from otmorph.io.artifacts import read_npz
+from otmorph.paints.analytic import mix_analytic
+from otmorph.paints.slice_grid import SliceGrid
+from otmorph.render.browser import launch_chromium, page_url
+from otmorph.render.car_paint_renderer import CarPaintRenderer, PaintForRendering
+from otmorph.stages.mixes import material_paints, material_realiser
+from otmorph.stages.paint_render import UV_SCALE
+from otmorph.stages.viewers import write_mix_viewer
+main(["paint-mix", f"{PAINTS_FULL}/brown", f"{PAINTS_FULL}/blue", "--output-directory",
+      f"{work}/mix"])
+write_mix_viewer("full", f"{work}/mix/material.npz", f"{work}/mix/material.json", "full",
+                 [[0.5, 0.5]], f"{work}/viewer.html")
+playwright = sync_playwright().start()
+browser = launch_chromium(playwright)
+page = browser.new_page(viewport={"width": 1280, "height": 900})
+page.goto(page_url(f"{work}/viewer.html"))
+page.wait_for_function("window.otmorphViewer !== undefined")
+page.evaluate("window.otmorphViewer.benchmark(3)")
+# timed
+sphere = page.evaluate("window.otmorphViewer.benchmark(30)")
+page.select_option("#geometry", "panel")
+panel = page.evaluate("window.otmorphViewer.benchmark(30)")
+browser.close()
+playwright.stop()
+arrays = read_npz(f"{work}/mix/material.npz")
+realiser, paints = material_realiser(arrays), material_paints(arrays)
+import json
+grid = SliceGrid.from_dict(json.load(open(f"{work}/mix/material.json"))["slice_grid"])
+renderer = CarPaintRenderer(512, 512)
+times = []
+for t in np.linspace(-0.25, 1.25, 10):
+    started = time.perf_counter()
+    weights = np.array([1 - t, t])
+    analytic, _ = mix_analytic(paints, weights)
+    renderer.load(PaintForRendering(realiser.realise(weights), analytic.color_table,
+                                    analytic.diffuse, analytic.lobes, analytic.clearcoat_ior, grid))
+    renderer.sphere(UV_SCALE)
+    times.append(time.perf_counter() - started)
+renderer.close()
+FIGURES = {"page fps, sphere (median frame)": f"{sphere['fps']:.1f}",
+           "page fps, flat panel": f"{panel['fps']:.1f}",
+           "realisation in the page ms": f"{sphere['median_realise_ms']:.2f}",
+           "offscreen Mesa fps, same sphere": f"{1 / statistics.median(times):.1f}",
+           "browser's WebGL": sphere["renderer"]}
+"""
+
 # Segmentation and matching against points per scan: the last two scans of a synthetic
 # "large" sequence (about 301k and 326k points) subsampled to N points each, no labels,
 # workflow defaults. Peak RSS includes generating the plant.

@@ -68,6 +68,7 @@ dependencies:
       - pexpect==4.9.0
       - pillow==13.0.0
       - platformdirs==4.14.10
+      - playwright==1.65.2
       - plotly==7.2.0
       - pluggy==1.7.0
       - POT==0.9.7.post1

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -15,3 +17,25 @@ __all__ = ["ROOT", "TOMATO", "run_snakemake"]
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261214)
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """Headless Chromium through Playwright, for the viewer pages.
+
+    ``make test`` installs Chromium and sets ``OTMORPH_BROWSER_TESTS=required``:
+    there a missing browser fails these tests rather than skipping them.
+    """
+    from otmorph.render.browser import chromium_path, launch_chromium
+
+    if chromium_path() is None:
+        message = "chromium is not installed (make test installs it as root)"
+        if os.environ.get("OTMORPH_BROWSER_TESTS") == "required":
+            pytest.fail(message)
+        pytest.skip(message)
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        launched = launch_chromium(playwright)
+        yield launched
+        launched.close()

@@ -26,6 +26,8 @@ STAGES = (
     "plant-export",
     "plant-render",
     "paint-export",
+    "paint-viewer",
+    "plant-viewer",
     "paint-render",
     "align",
     "segment",

@@ -3,10 +3,14 @@
 #   libusb-1.0-0   open3d imports it at start-up
 #   libegl1, libegl-mesa0, libgl1-mesa-dri   offscreen rendering through EGL (pyrender)
 #   libosmesa6     the OSMesa fallback for offscreen rendering
+# Packages named as arguments are required instead (make browser: chromium, for the tests).
 # As root it uses apt-get; otherwise it names the packages to install and fails.
 set -euo pipefail
 
 required=(libusb-1.0-0 libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6)
+if (($# > 0)); then
+  required=("$@")
+fi
 missing=()
 for package in "${required[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then

@@ -249,6 +249,57 @@ def _paint_render(arguments):
     }
 
 
+def _paint_viewer(arguments):
+    from otmorph.stages.viewers import write_mix_viewer, write_paint_viewer
+
+    if arguments.mix:
+        mix = Path(arguments.mix)
+        return write_mix_viewer, {
+            "mix": mix.name,
+            "material": mix / "material.npz",
+            "mix_summary": mix / "material.json",
+            "mode": arguments.mode,
+            "weights": [arguments.weights] if arguments.weights else _equal_weights(mix),
+            "output_page": arguments.output,
+        }
+    paint = Path(arguments.paint)
+    return write_paint_viewer, {
+        "paint": paint.name,
+        "statistics_summary": paint / "stats" / "stats.json",
+        "textures": {
+            name: paint / "stats" / "textures" / f"{name}.exr"
+            for name in ("cdf", "inverse_cdf", "box_corners", "random")
+        },
+        "paint_summary": paint / "ingest" / "paint.json",
+        "ingest": paint / "ingest" / "flakes.npz",
+        "output_page": arguments.output,
+    }
+
+
+def _equal_weights(mix: Path) -> list[list[float]]:
+    """Equal weights for the mix's paints (the page's start when none are given)."""
+    from otmorph.io.artifacts import read_json
+
+    count = len(read_json(mix / "material.json")["paints"])
+    return [[1.0 / count] * count]
+
+
+def _plant_viewer(arguments):
+    from otmorph.stages.viewers import write_plant_viewer
+
+    return write_plant_viewer, {
+        "sequence": arguments.sequence,
+        "transports": arguments.transports,
+        "scan_arrays": arguments.scans,
+        "times": arguments.times,
+        "scan_names": arguments.scan_names or [Path(path).name for path in arguments.scans],
+        "up_axis": arguments.up_axis,
+        "max_points": arguments.viewer_points,
+        "seed": arguments.seed,
+        "output_page": arguments.output,
+    }
+
+
 def _align(arguments):
     from otmorph.stages.plants import align_sequence
 
@@ -689,6 +740,40 @@ def build_parser() -> argparse.ArgumentParser:
     add_option(command, "mixes.mode")
     command.add_argument("--output-directory", required=True)
     command.set_defaults(stage=_paint_render)
+
+    command = commands.add_parser(
+        "paint-viewer",
+        help="a browser page (WebGL2) of a paint, or of a mix with its weights on sliders",
+    )
+    source = command.add_mutually_exclusive_group(required=True)
+    source.add_argument("--paint", help="a folder laid out like results/paints/<paint>")
+    source.add_argument("--mix", help="a paint-mix output folder")
+    add_option(command, "mixes.mode")
+    command.add_argument(
+        "--weights", type=float, nargs="+", help="a mix's weights at start (default: equal)"
+    )
+    command.add_argument("--output", required=True, help=".html to write")
+    command.set_defaults(stage=_paint_viewer)
+
+    command = commands.add_parser(
+        "plant-viewer", help="a browser page (WebGL2) of a sequence's animation, a time slider"
+    )
+    command.add_argument("--sequence", required=True, help="the name shown on the page")
+    command.add_argument(
+        "--transports", nargs="+", required=True, help="ot-solve .npz per successive pair"
+    )
+    command.add_argument(
+        "--scans", nargs="+", required=True, help="ingest scan .npz per scan (their colours)"
+    )
+    command.add_argument("--times", type=float, nargs="+", required=True, help="scan times")
+    command.add_argument(
+        "--scan-names", nargs="+", help="shown at the scans' marks (default: the --scans names)"
+    )
+    add_option(command, "plants.up_axis")
+    add_option(command, "plants.export.viewer_points")
+    add_option(command, "seed")
+    command.add_argument("--output", required=True, help=".html to write")
+    command.set_defaults(stage=_plant_viewer)
 
     command = commands.add_parser(
         "check-config",

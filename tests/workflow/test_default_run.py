@@ -1,11 +1,6 @@
 """The default workflow run on the embedded synthetic dataset: goldens, outputs, reruns."""
 
 import json
-import os
-import signal
-import subprocess
-import sys
-import time
 
 import numpy as np
 import pytest
@@ -13,56 +8,10 @@ import pytest
 from otmorph.io.artifacts import read_json, read_npz
 from otmorph.io.ply import read_ply_vertices
 from tests.conftest import ROOT, run_snakemake
-from tests.goldens import artifact_checksums, read_goldens, run_default_workflow
+from tests.goldens import artifact_checksums, read_goldens
+from tests.workflow.conftest import INTERRUPTIONS
 
 pytestmark = pytest.mark.workflow
-
-
-def _paint_statistics_running(directory):
-    """A paint_stats job has started writing its log but not its stats.json."""
-    for log in (directory / "results/logs/paints").glob("*/stats.log"):
-        if (
-            "starting" in log.read_text()
-            and not (directory / f"results/paints/{log.parent.name}/stats/stats.json").exists()
-        ):
-            return True
-    return False
-
-
-def _transport_running(directory):
-    """Some but not all point-pair artifacts of the transport stage are written."""
-    done = list((directory / "results/plants").glob("*/transport/*.npz"))
-    return 0 < len(done) < 15
-
-
-INTERRUPTIONS = {"paint statistics": _paint_statistics_running, "transport": _transport_running}
-
-
-@pytest.fixture(scope="module")
-def default_run(tmp_path_factory):
-    """The default run, killed with SIGKILL in the paint statistics and in the transport
-    stage and each time run again: the tests below check that it is the golden run."""
-    directory = tmp_path_factory.mktemp("default_run")
-    command = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile"),
-               "--cores", "2", "--configfile", str(ROOT / "config.yaml"), "--quiet"]  # fmt: skip
-    killed = []
-    for name, running in INTERRUPTIONS.items():
-        process = subprocess.Popen(
-            command, cwd=directory, start_new_session=True,
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        )  # fmt: skip
-        deadline = time.monotonic() + 600
-        while process.poll() is None and not running(directory) and time.monotonic() < deadline:
-            time.sleep(0.02)
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-            killed.append(name)
-        process.wait()
-        # what a user does after a kill: the lock it left goes first
-        subprocess.run([*command, "--unlock"], cwd=directory, capture_output=True, check=True)
-    run_default_workflow(directory)
-    directory.joinpath(".killed").write_text(",".join(killed))
-    return directory
 
 
 def test_the_default_run_was_killed_in_both_stages_and_rerun(default_run):
@@ -102,6 +51,7 @@ def test_goldens_cover_every_stage(default_run):
         "realised",
         "animation.usdc",
         "animation.usdc.json",
+        "viewer.html",
     }
 
 
@@ -304,6 +254,9 @@ def test_the_report_gathers_the_pictures(default_run, tmp_path):
     html = (tmp_path / "r.html").read_text(encoding="utf-8", errors="replace")
     for text in ("contact sheet", "segmentation", "spheres", "ramp of flake slices", "evaluation"):
         assert text in html, text
+    # the viewer pages, embedded as pages of their own: one per sequence, paint and mix
+    assert html.count('"labels": {"figure": "viewer (open in a browser)"}') == 8
+    assert html.count('"mime_type": "text/html"') >= 8
 
 
 def test_a_second_run_has_nothing_to_do(default_run):

@@ -1,6 +1,6 @@
 """The same bytes whatever the core count and the working directory.
 
-The default-run fixture of ``test_default_run.py`` runs with ``--cores 2`` in one
+The default-run fixture (``tests/workflow/conftest.py``) runs with ``--cores 2`` in one
 temporary folder and is compared with the goldens; this runs ``--cores 1`` in
 another folder (a different absolute path, so any path leaking into an
 artifact shows) and must give every golden checksum again.

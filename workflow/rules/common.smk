@@ -1,3 +1,5 @@
+from pathlib import Path
+
 # Input functions and names shared by the rules. The check below runs when the
 # workflow is parsed, before any job starts (the config itself is checked in the Snakefile).
 MISSING_INPUTS = otmorph_config.missing_inputs(config)
@@ -125,6 +127,14 @@ def scan_times(wildcards):
     return [scan["time"] for scan in config["plants"][wildcards.sequence]["scans"]]
 
 
+def scan_file_names(wildcards):
+    """The scans' file names without their folders (a viewer page names them)."""
+    return [
+        Path(scan["path"]).name
+        for scan in config["plants"][wildcards.sequence]["scans"]
+    ]
+
+
 def align_setting(name):
     """An input function: the sequence's ``align`` entry (either form) as its ``name`` setting."""
 
@@ -179,6 +189,7 @@ def final_outputs():
         usd_format = config["plants"][sequence]["export"]["format"]
         outputs.append(f"results/plants/{sequence}/animation.{usd_format}")
         outputs.append(f"results/plants/{sequence}/render/contact_sheet.png")
+        outputs.append(f"results/plants/{sequence}/viewer.html")
         if len(indices) >= 3:
             outputs.append(f"results/plants/{sequence}/evaluation.json")
             outputs.append(f"results/plants/{sequence}/evaluation.png")
@@ -189,10 +200,12 @@ def final_outputs():
     outputs += expand(
         "results/paints/{paint}/render/sphere.png", paint=config["paints"]
     )
+    outputs += expand("results/paints/{paint}/viewer.html", paint=config["paints"])
     for mix, entry in config["mixes"].items():
         outputs.append(f"results/mixes/{mix}/material.json")
         outputs.append(f"results/mixes/{mix}/ramp.png")
         outputs.append(f"results/mixes/{mix}/render/spheres.png")
+        outputs.append(f"results/mixes/{mix}/viewer.html")
         outputs += [
             f"results/mixes/{mix}/realised/{index}/material.usdz"
             for index in range(len(entry["weights"]))

@@ -235,3 +235,59 @@ rule mix_render:
         mode=setting(config["mixes"], "mix", "mode"),
     script:
         "../../scripts/mix_render.py"
+
+
+rule paint_viewer:
+    input:
+        statistics_summary="results/paints/{paint}/stats/stats.json",
+        paint_summary="results/paints/{paint}/ingest/paint.json",
+        ingest="results/paints/{paint}/ingest/flakes.npz",
+        cdf="results/paints/{paint}/stats/textures/cdf.exr",
+        inverse_cdf="results/paints/{paint}/stats/textures/inverse_cdf.exr",
+        box_corners="results/paints/{paint}/stats/textures/box_corners.exr",
+        random="results/paints/{paint}/stats/textures/random.exr",
+    output:
+        page=report(
+            "results/paints/{paint}/viewer.html",
+            caption="../report/paint_viewer.rst",
+            category="Paints",
+            subcategory="{paint}",
+            labels={"figure": "viewer (open in a browser)"},
+        ),
+    log:
+        "results/logs/paints/{paint}/viewer.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../../scripts/paint_viewer.py"
+
+
+rule mix_viewer:
+    input:
+        material="results/mixes/{mix}/material.npz",
+        summary="results/mixes/{mix}/material.json",
+    output:
+        page=report(
+            "results/mixes/{mix}/viewer.html",
+            caption="../report/mix_viewer.rst",
+            category="Mixes",
+            subcategory="{mix}",
+            labels={"figure": "viewer (open in a browser)"},
+        ),
+    log:
+        "results/logs/mixes/{mix}/viewer.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        mode=setting(config["mixes"], "mix", "mode"),
+        weights=setting(config["mixes"], "mix", "weights"),
+    script:
+        "../../scripts/mix_viewer.py"

@@ -272,3 +272,33 @@ rule evaluate:
         up_axis=setting(config["plants"], "sequence", "up_axis"),
     script:
         "../../scripts/evaluate.py"
+
+
+rule plant_viewer:
+    input:
+        transports=successive_transports,
+        scans=scan_arrays,
+    output:
+        page=report(
+            "results/plants/{sequence}/viewer.html",
+            caption="../report/plant_viewer.rst",
+            category="Plants",
+            subcategory="{sequence}",
+            labels={"figure": "viewer (open in a browser)"},
+        ),
+    log:
+        "results/logs/plants/{sequence}/viewer.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=10,
+    params:
+        times=scan_times,
+        scan_names=scan_file_names,
+        up_axis=setting(config["plants"], "sequence", "up_axis"),
+        max_points=setting(config["plants"], "sequence", "export", "viewer_points"),
+        seed=config["seed"],
+    script:
+        "../../scripts/plant_viewer.py"

@@ -8,7 +8,7 @@ type: object
 additionalProperties: false
 properties:
   seed:
-    description: Seed of every random choice the workflow makes (mesh surface sampling, the alignment's subsamples and rotations, the paints' random texture).
+    description: Seed of every random choice the workflow makes (mesh surface sampling, the alignment's subsamples and rotations, the paints' random texture, the plant viewer's subset).
     type: integer
     minimum: 0
     default: 0
@@ -290,6 +290,11 @@ properties:
               type: number
               exclusiveMinimum: 0
               default: 1.0
+            viewer_points:
+              description: "Most point paths per scan interval in the browser viewer (results/plants/<sequence>/viewer.html); longer intervals show a seeded random subset, said on the page."
+              type: integer
+              minimum: 1
+              default: 200000
   paints:
     description: Measured paints, each a paint directory.
     type: object

@@ -118,9 +118,21 @@ float cook_torrance(vec3 n, vec3 i, vec3 o, float specular, float spread, float 
     return specular / PI * distribution * fresnel * geometry / (iz * oz);
 }
 
+// The viewer page (OTMORPH_DISPLAY defined) draws to an 8-bit canvas: x / (1 + x) and the
+// sRGB curve, as otmorph.render.car_paint_renderer.display; offscreen renders stay linear.
+vec3 shown(vec3 linear) {
+#ifdef OTMORPH_DISPLAY
+    vec3 mapped = clamp(linear / (1.0 + linear), 0.0, 1.0);
+    vec3 curved = 1.055 * pow(max(mapped, vec3(0.0)), vec3(1.0 / 2.4)) - 0.055;
+    return clamp(mix(12.92 * mapped, curved, greaterThan(mapped, vec3(0.0031308))), 0.0, 1.0);
+#else
+    return linear;
+#endif
+}
+
 void main() {
     if (u_mode == 1) {
-        fragment = vec4(flakes(u_fixed_angles.x, u_fixed_angles.y, u_fixed_level, v_uv), 1.0);
+        fragment = vec4(shown(flakes(u_fixed_angles.x, u_fixed_angles.y, u_fixed_level, v_uv)), 1.0);
         return;
     }
     vec3 n = normalize(v_normal);
@@ -149,5 +161,5 @@ void main() {
     vec3 ambient = chi * u_diffuse * mix(u_ground, u_sky, 0.5 + 0.5 * n.z);
     vec3 color = transmitted * (brdf * lit * u_light_color + ambient)
                + schlick(dot(n, o), coat_f0) * environment;
-    fragment = vec4(color, 1.0);
+    fragment = vec4(shown(color), 1.0);
 }

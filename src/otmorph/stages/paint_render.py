@@ -42,6 +42,39 @@ def render_paint(
     :func:`otmorph.paints.reconstruct.reconstruct_at_angles` (``inverse_cdf``
     lookup) at level 0 — numbers of this machine's OpenGL, so not golden-tested.
     """
+    rendering = paint_for_rendering(statistics_summary, textures, paint_summary, ingest)
+    renderer = CarPaintRenderer(SPHERE_SIZE, SPHERE_SIZE)
+    try:
+        renderer.load(rendering)
+        write_png(output_picture, display(renderer.sphere(UV_SCALE)))
+    finally:
+        renderer.close()
+    check = shader_check(rendering)
+    write_json(output_summary, {"paint": paint, "shader_vs_reference": check})
+    stage_logger().info(
+        "sphere of %s rendered; shader against the CPU reference: largest difference %.2e",
+        paint,
+        max(entry["max_abs_difference"] for entry in check),
+    )
+
+
+def paint_for_rendering(
+    statistics_summary: str | Path,
+    textures: dict[str, str | Path],
+    paint_summary: str | Path,
+    ingest: str | Path,
+) -> PaintForRendering:
+    """One paint's statistics bundle and analytic parameters, as the shader reads them.
+
+    Parameters
+    ----------
+    statistics_summary : path
+        ``stats/stats.json``.
+    textures : dict
+        ``cdf``, ``inverse_cdf``, ``box_corners`` and ``random``: the bundle's EXR files.
+    paint_summary, ingest : path
+        ``ingest/paint.json`` (the parameters) and ``ingest/flakes.npz`` (its colour table).
+    """
     statistics = json.loads(Path(statistics_summary).read_text(encoding="utf-8"))
     parameters = json.loads(Path(paint_summary).read_text(encoding="utf-8"))["parameters"]
     cdf = read_image(textures["cdf"])[:, :, 0]
@@ -55,26 +88,13 @@ def render_paint(
         np.asarray(statistics["offsets"], dtype=np.float64),
     )
     lobes = lobes_from_dicts(parameters["lobes"])
-    rendering = PaintForRendering(
+    return PaintForRendering(
         flake_textures,
         read_npz(ingest, ["color_table"])["color_table"],
         float(parameters["diffuse"]),
         lobes,
         float(parameters["clearcoat_ior"]),
         SliceGrid.from_dict(statistics["slice_grid"]),
-    )
-    renderer = CarPaintRenderer(SPHERE_SIZE, SPHERE_SIZE)
-    try:
-        renderer.load(rendering)
-        write_png(output_picture, display(renderer.sphere(UV_SCALE)))
-    finally:
-        renderer.close()
-    check = shader_check(rendering)
-    write_json(output_summary, {"paint": paint, "shader_vs_reference": check})
-    stage_logger().info(
-        "sphere of %s rendered; shader against the CPU reference: largest difference %.2e",
-        paint,
-        max(entry["max_abs_difference"] for entry in check),
     )
 
 

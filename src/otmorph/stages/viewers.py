@@ -1,0 +1,251 @@
+"""Viewer stages: self-contained WebGL2 pages to open from disk in a browser.
+
+* paint_viewer and mix_viewer: a sphere or a flat panel in otmorph's car-paint
+  shader, the paints' weights on sliders, realised in the page exactly as
+  paint_realise does (``results/paints/<paint>/viewer.html``,
+  ``results/mixes/<mix>/viewer.html``);
+* plant_viewer: the point animation with a time slider
+  (``results/plants/<sequence>/viewer.html``), from the same point pairs and
+  colours as the frames stage, so that the page shows at any time what the
+  frames hold at theirs.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from otmorph.io.artifacts import read_npz
+from otmorph.io.viewer_pages import packed_array, write_viewer_page
+from otmorph.paints.analytic import AnalyticParameters
+from otmorph.paints.color import WHITE_D65, XYZ_TO_RGB, linear_rgb_to_lab
+from otmorph.paints.slice_grid import SliceGrid
+from otmorph.paints.statistics import FlakeTextures
+from otmorph.plants.interpolate import PointPairs
+from otmorph.plants.segment_colors import scan_pair_colors
+from otmorph.render.car_paint_renderer import GROUND, LIGHT_COLOR, LIGHT_DIRECTION, SHADERS, SKY
+from otmorph.render.segmentation_figure import segment_colors
+from otmorph.stages.logs import stage_logger
+from otmorph.stages.mixes import material_paints, material_realiser
+from otmorph.stages.paint_render import UV_SCALE, paint_for_rendering
+
+
+def write_paint_viewer(
+    paint: str,
+    statistics_summary: str | Path,
+    textures: dict[str, str | Path],
+    paint_summary: str | Path,
+    ingest: str | Path,
+    output_page: str | Path,
+) -> None:
+    """paint_viewer: one paint on a sphere or panel, its light and view draggable."""
+    rendering = paint_for_rendering(statistics_summary, textures, paint_summary, ingest)
+    analytic = AnalyticParameters(
+        rendering.diffuse, rendering.lobes, rendering.clearcoat_ior, rendering.color_table
+    )
+    document = paint_document(
+        [paint],
+        rendering.textures,
+        rendering.textures.box_corners[None],
+        [analytic],
+        rendering.grid,
+        mode="full",
+        initial_weights=[1.0],
+    )
+    write_viewer_page(output_page, "paint_viewer", f"paint {paint}", "one measured paint", document)
+    stage_logger().info("viewer of paint %s written", paint)
+
+
+def write_mix_viewer(
+    mix: str,
+    material: str | Path,
+    mix_summary: str | Path,
+    mode: str,
+    weights: list[list[float]],
+    output_page: str | Path,
+) -> None:
+    """mix_viewer: the mix's paints on sliders, starting at the first configured weights."""
+    summary = json.loads(Path(mix_summary).read_text(encoding="utf-8"))
+    arrays = read_npz(material)
+    realiser = material_realiser(arrays)
+    names = summary["paints"]
+    unit = np.eye(len(names))
+    # each paint's own box corners in the texture layout; the page weighs them
+    corners = np.stack([realiser.box_corners(unit_weights) for unit_weights in unit])
+    textures = FlakeTextures(
+        list(realiser.material.sizes),
+        realiser.material.num_slices,
+        realiser.cdf,
+        realiser.inverse_cdf,
+        corners[0],
+        realiser.random,
+        realiser.offsets,
+    )
+    document = paint_document(
+        names,
+        textures,
+        corners,
+        material_paints(arrays),
+        SliceGrid.from_dict(summary["slice_grid"]),
+        mode=mode,
+        initial_weights=[float(value) for value in weights[0]],
+    )
+    write_viewer_page(
+        output_page, "paint_viewer", f"mix {mix}", f"{' + '.join(names)}, mode {mode}", document
+    )
+    stage_logger().info("viewer of mix %s (%s; %s) written", mix, ", ".join(names), mode)
+
+
+def paint_document(
+    names: list[str],
+    textures: FlakeTextures,
+    corners: np.ndarray,
+    analytic: list[AnalyticParameters],
+    grid: SliceGrid,
+    mode: str,
+    initial_weights: list[float],
+) -> dict:
+    """What the paint page reads: the bundle, each paint's corners and analytic parameters.
+
+    Parameters
+    ----------
+    names : list of str
+        P paints in mix order.
+    textures : FlakeTextures
+        The shared inverse CDF, random texture, offsets and levels.
+    corners : (P, rows, 2 width, 3) float32
+        Each paint's box corners in the texture layout (CIELAB).
+    analytic : list of AnalyticParameters
+        Per paint.
+    """
+    if corners.ndim != 4 or corners.shape[0] != len(names) or corners.shape[3] != 3:
+        raise ValueError(
+            f"corners: expected ({len(names)}, rows, 2 width, 3), received {corners.shape}"
+        )
+    tables = np.stack([np.asarray(paint.color_table, dtype=np.float32) for paint in analytic])
+    lab_tables = np.stack([linear_rgb_to_lab(table.astype(np.float64)) for table in tables])
+    return {
+        "paints": list(names),
+        "mode": mode,
+        "initial_weights": list(initial_weights),
+        "rows": int(corners.shape[1]),
+        "width": int(corners.shape[2] // 2),
+        "num_slices": int(textures.num_slices),
+        "sizes": [[int(height), int(width)] for height, width in textures.sizes],
+        "grid": grid.to_dict(),
+        "offsets": np.asarray(textures.offsets, dtype=np.float64).tolist(),
+        "diffuse": [float(paint.diffuse) for paint in analytic],
+        "lobes": [np.asarray(paint.lobes, dtype=np.float64).tolist() for paint in analytic],
+        "clearcoat_ior": [float(paint.clearcoat_ior) for paint in analytic],
+        "xyz_to_rgb": XYZ_TO_RGB.ravel().tolist(),
+        "white": WHITE_D65.tolist(),
+        "light_direction": (LIGHT_DIRECTION / np.linalg.norm(LIGHT_DIRECTION)).tolist(),
+        "light_color": LIGHT_COLOR.tolist(),
+        "sky": SKY.tolist(),
+        "ground": GROUND.tolist(),
+        "uv_scale": UV_SCALE,
+        "shaders": {
+            "vertex": (SHADERS / "otmorph_carpaint.vert").read_text(encoding="utf-8"),
+            "fragment": (SHADERS / "otmorph_carpaint.frag").read_text(encoding="utf-8"),
+        },
+        "arrays": {
+            "corners": packed_array(np.asarray(corners, dtype=np.float32)),
+            "inverse_cdf": packed_array(np.asarray(textures.inverse_cdf, dtype=np.int32)),
+            "random": packed_array(np.asarray(textures.random, dtype=np.float32)),
+            "lab_tables": packed_array(lab_tables),
+            "rgb_tables": packed_array(tables),
+        },
+    }
+
+
+def write_plant_viewer(
+    sequence: str,
+    transports: list[str | Path],
+    scan_arrays: list[str | Path],
+    times: list[float],
+    scan_names: list[str],
+    up_axis: str,
+    max_points: int,
+    seed: int,
+    output_page: str | Path,
+) -> None:
+    """plant_viewer: every scan interval's point paths, scrubbed by a time slider.
+
+    Parameters
+    ----------
+    transports : list of paths
+        The point pairs of each scan interval (ot_solve), in time order.
+    scan_arrays : list of paths
+        The aligned scans (their colours, when they have them).
+    times : list of float
+        The scans' times.
+    scan_names : list of str
+        Shown at the scans' marks on the time line (file names, no folders).
+    max_points : int
+        Most paths per interval; a seeded random subset beyond.
+
+    The page puts a point at ``(1 − t) start + t end`` with the colour
+    ``(1 − t) c_start + t c_end`` and opacity ``1 − t`` for pairs that fade: what
+    the frames stage writes at its frames' t.
+    """
+    if len(transports) != len(times) - 1 or len(scan_names) != len(times):
+        raise ValueError(
+            f"transports, scan_names: expected {len(times) - 1} intervals and {len(times)} "
+            f"names for {len(times)} times, received {len(transports)} and {len(scan_names)}"
+        )
+    if max_points < 1:
+        raise ValueError(f"max_points: expected ≥ 1, received {max_points}")
+    colors = [read_npz(path).get("colors") for path in scan_arrays]
+    rng = np.random.default_rng(seed)
+    intervals, arrays = [], {}
+    lowest, highest = np.full(3, np.inf), np.full(3, -np.inf)
+    for interval, path in enumerate(transports):
+        pairs = PointPairs.from_arrays(read_npz(path))
+        start_color, end_color = scan_pair_colors(pairs, colors[interval], colors[interval + 1])
+        shown = np.arange(len(pairs))
+        if len(pairs) > max_points:
+            shown = np.sort(rng.choice(len(pairs), size=max_points, replace=False))
+        intervals.append({"points": len(pairs), "shown": len(shown)})
+        arrays[interval] = {
+            "start": pairs.start[shown],
+            "end": pairs.end[shown],
+            "start_color": _bytes(start_color[shown]),
+            "end_color": _bytes(end_color[shown]),
+            "fade": pairs.fade[shown].astype(np.uint8),
+            "label": pairs.match[shown].astype(np.int32),
+        }
+        for ends in (pairs.start, pairs.end):
+            if len(ends):
+                lowest = np.minimum(lowest, ends.min(axis=0))
+                highest = np.maximum(highest, ends.max(axis=0))
+    center = 0.5 * (lowest + highest)
+    radius = max(float(0.5 * np.linalg.norm(highest - lowest)), 1e-9)
+    labels = max((int(entry["label"].max(initial=-1)) for entry in arrays.values()), default=-1)
+    document = {
+        "sequence": sequence,
+        "up_axis": up_axis,
+        "times": [float(time) for time in times],
+        "scans": list(scan_names),
+        "center": center.tolist(),
+        "radius": radius,
+        "intervals": intervals,
+        "palette": packed_array(_bytes(segment_colors(labels + 1))),
+        "arrays": {
+            f"{name}_{interval}": packed_array(
+                (values - center).astype(np.float32) if name in ("start", "end") else values
+            )
+            for interval, entry in arrays.items()
+            for name, values in entry.items()
+        },
+    }
+    subtitle = f"{len(times)} scans at t = {', '.join(f'{time:g}' for time in times)}"
+    write_viewer_page(output_page, "plant_viewer", f"plant {sequence}", subtitle, document)
+    shown_note = [f"{entry['shown']} of {entry['points']}" for entry in intervals]
+    stage_logger().info("viewer of %s written: paths per interval %s", sequence, shown_note)
+
+
+def _bytes(colors: np.ndarray) -> np.ndarray:
+    """Colours in [0, 1] as uint8 (the page's 8-bit canvas holds no more)."""
+    return np.round(np.clip(np.asarray(colors, dtype=np.float64), 0.0, 1.0) * 255).astype(np.uint8)
