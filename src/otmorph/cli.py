@@ -234,16 +234,8 @@ def _paint_render(arguments):
             "mode": arguments.mode,
             "output_picture": output / "spheres.png",
         }
-    paint = Path(arguments.paint)
     return render_paint, {
-        "paint": paint.name,
-        "statistics_summary": paint / "stats" / "stats.json",
-        "textures": {
-            name: paint / "stats" / "textures" / f"{name}.exr"
-            for name in ("cdf", "inverse_cdf", "box_corners", "random")
-        },
-        "paint_summary": paint / "ingest" / "paint.json",
-        "ingest": paint / "ingest" / "flakes.npz",
+        **_paint_folder(Path(arguments.paint)),
         "output_picture": output / "sphere.png",
         "output_summary": output / "shader_check.json",
     }
@@ -262,8 +254,15 @@ def _paint_viewer(arguments):
             "weights": [arguments.weights] if arguments.weights else _equal_weights(mix),
             "output_page": arguments.output,
         }
-    paint = Path(arguments.paint)
     return write_paint_viewer, {
+        **_paint_folder(Path(arguments.paint)),
+        "output_page": arguments.output,
+    }
+
+
+def _paint_folder(paint: Path) -> dict:
+    """The inputs of one paint's stages, from a folder laid out like results/paints/<paint>."""
+    return {
         "paint": paint.name,
         "statistics_summary": paint / "stats" / "stats.json",
         "textures": {
@@ -272,7 +271,6 @@ def _paint_viewer(arguments):
         },
         "paint_summary": paint / "ingest" / "paint.json",
         "ingest": paint / "ingest" / "flakes.npz",
-        "output_page": arguments.output,
     }
 
 

@@ -1,4 +1,4 @@
-"""Self-contained HTML viewer pages: a template of ``otmorph/web/``, its script and its data.
+"""Self-contained HTML viewer pages: ``otmorph/web/``'s page, a body, its script and its data.
 
 A page needs no server and no network: its script, style and data are
 written into the file. The data are one JSON document in a
@@ -43,26 +43,28 @@ def viewer_html(page: str, title: str, subtitle: str, document: dict) -> str:
     Parameters
     ----------
     page : str
-        The stem of the template ``web/<page>.html`` and its script ``web/<page>.js``.
+        The stem of the page's body ``web/<page>.html`` and its script ``web/<page>.js``,
+        which go into ``web/page.html``.
     title, subtitle : str
         Shown as the page's heading (HTML-escaped here).
     document : dict
         JSON-serialisable; arrays already :func:`packed_array`.
     """
-    template = (WEB / f"{page}.html").read_text(encoding="utf-8")
+    template = (WEB / "page.html").read_text(encoding="utf-8")
     # "<" written as \u003c: no "</script>" can end the data element early
     data = json.dumps(document, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
     parts = {
         "title": _escape(title),
         "subtitle": _escape(subtitle),
         "style": (WEB / "viewer.css").read_text(encoding="utf-8"),
+        "body": (WEB / f"{page}.html").read_text(encoding="utf-8"),
         "common_js": (WEB / "common.js").read_text(encoding="utf-8"),
         "page_js": (WEB / f"{page}.js").read_text(encoding="utf-8"),
         "data": data.replace("<", "\\u003c"),
     }
     missing = sorted(set(parts) - set(PLACEHOLDER.findall(template)))
     if missing:
-        raise ValueError(f"web/{page}.html: expected the placeholders {missing}")
+        raise ValueError(f"web/page.html: expected the placeholders {missing}")
     # one pass over the template: nothing inserted is read as a placeholder again
     return PLACEHOLDER.sub(lambda match: parts[match.group(1)], template)
 

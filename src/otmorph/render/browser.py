@@ -24,6 +24,7 @@ CHROMIUM_ARGUMENTS = (
     "--disable-sync",
     "--disable-quic",
     "--no-first-run",
+    "--disable-dev-shm-usage",  # containers often give /dev/shm only 64 MB
     "--enable-unsafe-swiftshader",
     "--use-angle=swiftshader",
 )
