@@ -482,7 +482,10 @@ FIGURES = {"points": [len(c) for c in clouds], "problems": len(problems), "pairs
            "ot s": f"{time.perf_counter() - problems_started - match_s:.1f}",
            "largest problem": max(max(r["sizes"]) for r in records),
            "slowest problem s": f"{max(r['seconds'] for r in records):.1f}",
-           "widest gap to the optimum": f"{max(r.get('optimality_gap') or 0 for r in records):.2%}"}
+           "widest gap to the optimum": f"{max(r.get('optimality_gap') or 0 for r in records):.2%}",
+           "summed cost": f"{sum(r.get('cost', 0) for r in records):.4f}",
+           "summed lower bound": f"{sum(r.get('lower_bound') or 0 for r in records):.4f}",
+           "solves": sum(r.get("rounds", 1) for r in records if "cost" in r)}
 """
 # The pool's schedule on the large pair's problems: largest first (what transport_matches
 # does) against plain match order, alternating, medians of 3 in one process.

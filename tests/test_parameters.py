@@ -60,6 +60,7 @@ LIBRARY_DEFAULTS = [
     ("plants.transport.guide", sparse_network_simplex, "guide"),
     ("plants.transport.coarse_clusters", sparse_sinkhorn, "coarse_clusters"),
     ("plants.transport.coarse_clusters", sparse_network_simplex, "coarse_clusters"),
+    ("plants.transport.max_gap", sparse_network_simplex, "max_gap"),
     ("plants.match.candidates", correspond, "candidates"),
     ("plants.match.growth_points", correspond, "growth_points"),
     ("plants.match.wasserstein_points", correspond, "wasserstein_points"),

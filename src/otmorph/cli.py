@@ -358,7 +358,7 @@ def _ot_solve(arguments):
 
 TRANSPORT_SETTINGS = (
     "solver", "k", "epsilon_factor", "tolerance", "max_iterations", "prealign", "guide",
-    "coarse_clusters",
+    "coarse_clusters", "max_gap",
 )  # fmt: skip
 
 

@@ -327,6 +327,7 @@ _APPLIES_WHEN = {
     "Unlabelled scans": lambda entry: entry["labels"] == "none",
     "Labelled scans": lambda entry: entry["labels"] != "none",
     "Sinkhorn": lambda entry: entry["transport"]["solver"] == "sinkhorn",
+    "Network simplex": lambda entry: entry["transport"]["solver"] == "network_simplex",
 }
 
 

@@ -99,3 +99,29 @@ def test_bad_problems_are_refused(rng):
         TransportSettings(coarse_clusters=0)
     with pytest.raises(ValueError, match="threads"):
         transport_matches(points_p, points_q, [], TransportSettings(), threads=0)
+
+
+def test_refined_problems_are_certified_and_independent_of_the_thread_count(rng):
+    """The thesis' raw support on a grown stem: refined until certified, the same bytes."""
+    points_p, points_q = _scans(rng)
+    problems = _problems(points_p)
+    settings = TransportSettings(guide="none", prealign="none", max_gap=0.005)
+    one, records_one = transport_matches(points_p, points_q, problems, settings, 1)
+    two, records_two = transport_matches(points_p, points_q, problems, settings, 3)
+    for name, value in one.arrays().items():
+        np.testing.assert_array_equal(getattr(two, name), value)
+    for first, second in zip(records_one, records_two, strict=True):
+        first.pop("seconds"), second.pop("seconds")
+        assert first == second
+    single = TransportSettings(guide="none", prealign="none", max_gap=None)
+    _, records_once = transport_matches(points_p, points_q, problems, single)
+    for refined_record, once in zip(records_one, records_once, strict=True):
+        if "cost" in once:  # the plan priced on a larger support never costs more
+            assert refined_record["cost"] <= once["cost"] * (1 + 1e-12)
+    refined = [r for r in records_one if r["rounds"] > 1]
+    assert refined, "the raw support of the grown stem needs pricing"
+    for record in records_one:
+        assert record["optimality_gap"] <= 0.005
+        assert "warning" not in record
+    for record in refined:
+        assert record["first_round_gap"] > 0.005 and record["priced_edges"] > 0

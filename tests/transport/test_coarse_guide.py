@@ -32,8 +32,9 @@ def _dense_optimum(x, y):
 def test_the_guided_support_reaches_the_optimum_where_the_raw_one_cannot(rng):
     x, y = _grown_stem(rng, 900, 1200)
     optimum = _dense_optimum(x, y)
-    raw = sparse_network_simplex(x, y, guide="none")
-    guided = sparse_network_simplex(x, y, coarse_clusters=200)
+    # one solve each, no refinement of the support
+    raw = sparse_network_simplex(x, y, guide="none", max_gap=None)
+    guided = sparse_network_simplex(x, y, coarse_clusters=200, max_gap=None)
     assert raw.cost > 1.5 * optimum  # the mass of the grown half rides the feasibility edges
     assert guided.cost == pytest.approx(optimum, rel=0.02)
     for result in (raw, guided):
@@ -91,3 +92,52 @@ def test_bad_guides_are_refused_by_name(rng):
         sparse_network_simplex(x, y, guide="fine")
     with pytest.raises(ValueError, match="guide: expected shape"):
         knn_support(x, y, guide=x[:, :2])
+
+
+@pytest.mark.parametrize("guide", ["none", "coarse"])
+def test_pricing_refines_any_support_to_the_certified_optimum(rng, guide):
+    """Even the raw kNN support (50 % above the optimum) is refined to within max_gap."""
+    x, y = _grown_stem(rng, 900, 1200)
+    optimum = _dense_optimum(x, y)
+    once = sparse_network_simplex(x, y, guide=guide, coarse_clusters=200, max_gap=None)
+    refined = sparse_network_simplex(x, y, guide=guide, coarse_clusters=200, max_gap=0.02)
+    exact = sparse_network_simplex(x, y, guide=guide, coarse_clusters=200, max_gap=0.0)
+    for result in (refined, exact):
+        diagnostics = result.diagnostics
+        assert diagnostics["lower_bound"] <= optimum * (1 + 1e-9)
+        assert optimum <= result.cost * (1 + 1e-9)
+        assert diagnostics["optimality_gap"] <= 0.02
+        assert diagnostics["first_round_gap"] == pytest.approx(once.diagnostics["optimality_gap"])
+        # marginals met on the grown support
+        plan = result.plan.toarray()
+        np.testing.assert_allclose(plan.sum(axis=1), 1 / 900, atol=1e-12)
+        np.testing.assert_allclose(plan.sum(axis=0), 1 / 1200, atol=1e-12)
+        assert (plan >= 0).all()
+    assert refined.cost <= once.cost * (1 + 1e-12)
+    assert refined.cost <= optimum * 1.02
+    # priced to the end: the optimum over all pairs, certified to rounding
+    assert exact.cost == pytest.approx(optimum, rel=1e-9)
+    assert exact.diagnostics["optimality_gap"] < 1e-9
+    assert exact.diagnostics["refinement"] == "optimal over all pairs"
+    if guide == "none":
+        assert once.diagnostics["optimality_gap"] > 0.02 and refined.diagnostics["rounds"] > 1
+        assert refined.diagnostics["refinement"] == "within max_gap"
+        # out of solves: stopped, and said so
+        stopped = sparse_network_simplex(x, y, guide="none", max_gap=0.0, max_rounds=2)
+        assert stopped.diagnostics["refinement"] == "stopped at max_rounds"
+        assert stopped.diagnostics["rounds"] == 2
+
+
+def test_priced_pairs_are_exactly_those_below_zero_reduced_cost(rng):
+    from otmorph.transport._dual_bound import violated_edges
+
+    x, y = rng.normal(size=(40, 3)), rng.normal(size=(50, 3))
+    f, g = rng.normal(size=40), rng.normal(size=50)
+    reduced = ot.dist(x, y) - f[:, None] - g[None, :]
+    # with every pair tried from both sides, the violated set is complete
+    found = violated_edges(x, y, f, g, per_point=50)
+    expected = np.argwhere(reduced < 0)
+    np.testing.assert_array_equal(found, expected)
+    # with fewer per point: a subset, always of violated pairs
+    few = violated_edges(x, y, f, g, per_point=2)
+    assert len(few) and (reduced[few[:, 0], few[:, 1]] < 0).all()

@@ -63,6 +63,7 @@ class TransportSettings:
     prealign: str = "gaussian"
     guide: str = "coarse"
     coarse_clusters: int = 1000
+    max_gap: float | None = 0.02
 
     def __post_init__(self):
         if self.solver not in SOLVERS:
@@ -75,6 +76,8 @@ class TransportSettings:
             raise ValueError(f"guide: expected one of {GUIDES}, received {self.guide!r}")
         if self.coarse_clusters < 1:
             raise ValueError(f"coarse_clusters: expected ≥ 1, received {self.coarse_clusters}")
+        if self.max_gap is not None and not self.max_gap >= 0:
+            raise ValueError(f"max_gap: expected ≥ 0 or None, received {self.max_gap}")
 
 
 @dataclass(frozen=True)
@@ -181,10 +184,22 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
     moved = gaussian_prealignment(x, y) if settings.prealign == "gaussian" else x
     if settings.solver == "network_simplex":
         result = sparse_network_simplex(
-            moved, y, k=settings.k, guide=settings.guide, coarse_clusters=settings.coarse_clusters
+            moved,
+            y,
+            k=settings.k,
+            guide=settings.guide,
+            coarse_clusters=settings.coarse_clusters,
+            max_gap=settings.max_gap,
         )
         record.update(result.diagnostics)
         record.update(cost=result.cost, marginal_error=result.marginal_error)
+        gap = result.diagnostics["optimality_gap"]
+        if result.diagnostics["refinement"] == "stopped at max_rounds":
+            record["warning"] = (
+                f"certified gap to the optimum {gap:.2%} is above max_gap "
+                f"{settings.max_gap:.2%} after {result.diagnostics['rounds']} solves "
+                f"({len(x)} × {len(y)} points, {result.diagnostics['support_edges']} edges)"
+            )
     else:
         result = sparse_sinkhorn(
             moved,

@@ -260,6 +260,11 @@ properties:
               type: integer
               minimum: 1
               default: 1000
+            max_gap:
+              description: "Network simplex; while the certified gap (cost - lower bound on the optimum over all pairs) / cost of a problem exceeds this, the support gains the pairs its duals price below zero and the problem is solved again (at most 16 solves; the artifact records the gap and the solves). null: one solve on the kNN support."
+              type: [number, "null"]
+              minimum: 0
+              default: 0.02
         frames_per_time_unit:
           description: Animation frames per unit of scan time (frames are spaced by acquisition time).
           type: number

@@ -46,13 +46,56 @@ def squared_euclidean_lower_bound(
     return float(np.sum(a * potential_x) + np.sum(b * potential_y))  # no BLAS: see _sinkhorn
 
 
+def violated_edges(
+    x: np.ndarray,
+    y: np.ndarray,
+    potential_x: np.ndarray,
+    potential_y: np.ndarray,
+    per_point: int = 4,
+    tolerance: float = 0.0,
+) -> np.ndarray:
+    """Pairs (i, j) whose reduced cost |x_i − y_j|² − f_i − g_j is below −``tolerance``.
+
+    For every point the ``per_point`` pairs of least reduced cost are tried,
+    from either side (one lifted k-NN query each): the pairs a support must
+    gain for (f, g) to stop being violated, Schmitzer's shielding in its
+    simplest form. With none returned, (f, g) is feasible for the full dual
+    and a plan on the support with these potentials is optimal over all pairs.
+
+    Returns
+    -------
+    (e, 2) int64
+        Unique (i, j), sorted.
+    """
+    found = []
+    for points, others, own, other, flip in (
+        (x, y, potential_x, potential_y, False),
+        (y, x, potential_y, potential_x, True),
+    ):
+        nearest = _lifted_neighbours(points, others, other, per_point)
+        mine = np.repeat(np.arange(len(points)), nearest.shape[1])
+        theirs = nearest.ravel()
+        reduced = np.sum((points[mine] - others[theirs]) ** 2, axis=1) - own[mine] - other[theirs]
+        violated = reduced < -tolerance
+        pairs = np.column_stack([mine[violated], theirs[violated]])
+        found.append(pairs[:, ::-1] if flip else pairs)
+    return np.unique(np.concatenate(found).astype(np.int64), axis=0)
+
+
 def _c_transform(points, others, potential):
     """(len(points),) min over ``others`` of |p − o_j|² − potential_j, by one lifted 1-NN query."""
+    nearest = _lifted_neighbours(points, others, potential, 1)[:, 0]
+    # the exact value at the neighbour found, not the lifted distance's rounding
+    return np.sum((points - others[nearest]) ** 2, axis=1) - potential[nearest]
+
+
+def _lifted_neighbours(points, others, potential, count):
+    """(len(points), count) indices of ``others`` of least |p − o_j|² − potential_j."""
     top = float(potential.max())
     lifted_others = np.column_stack([others, np.sqrt(top - potential)])
     lifted_points = np.column_stack([points, np.zeros(len(points))])
     # unbalanced, uncompacted: 1.8× faster to build and query here, same neighbours
     tree = cKDTree(lifted_others, balanced_tree=False, compact_nodes=False)
-    _, nearest = tree.query(lifted_points, k=1, workers=-1)
-    # the exact value at the neighbour found, not the lifted distance's rounding
-    return np.sum((points - others[nearest]) ** 2, axis=1) - potential[nearest]
+    count = min(count, len(others))
+    _, nearest = tree.query(lifted_points, k=count, workers=-1)
+    return np.asarray(nearest).reshape(len(points), count)

@@ -14,6 +14,19 @@ selectable.
 A constant is added to every edge cost before solving: POT's sparse input
 would drop zero-cost edges (duplicate points), and a constant on every edge
 leaves the optimal plan unchanged because every plan carries the same mass.
+
+Certification and refinement (squared Euclidean cost). The duals of the
+solve give a lower bound on the optimum over *all* pairs
+(:func:`squared_euclidean_lower_bound`). Where the gap to it exceeds
+``max_gap``, the kNN support lacked pairs an optimal plan uses: the pairs
+whose reduced cost C_ij − f_i − g_j the duals price below zero are added
+(:func:`violated_edges`, a lifted k-NN query from each side) and the problem
+is solved again. Measured on the three largest problems of the synthetic
+``large`` pair (5k–12k × 9k–15k points): the kNN plans cost 3.1–5.9 % more
+than the exact optimum (POT's dense ``ot.emd2`` on one of them), with gaps
+6.0–9.9 %; the second solve is within 0.4–1.1 % and 4–6 solves reach the
+optimum itself (gap 0). The default ``max_gap`` 0.02 stops at the first
+solve within 2 %.
 """
 
 from __future__ import annotations
@@ -24,10 +37,13 @@ import numpy as np
 from scipy import sparse
 
 from otmorph.transport._cloud_problem import InfeasibleSupportError, cloud_problem
-from otmorph.transport._dual_bound import squared_euclidean_lower_bound
+from otmorph.transport._dual_bound import squared_euclidean_lower_bound, violated_edges
 from otmorph.transport._support import Support
 
 _ITERATION_LIMIT = 10**12  # POT's default (1e5) silently stops early from ~10k points
+MAX_ROUNDS = 16  # solves per problem at most, pricing rounds included
+# a pair enters the support when its reduced cost is below −this × the plan's cost
+PRICING_TOLERANCE = 1e-12
 
 
 @dataclass(frozen=True)
@@ -64,8 +80,10 @@ def sparse_network_simplex(
     support: Support | None = None,
     guide: str = "coarse",
     coarse_clusters: int = 1000,
+    max_gap: float | None = 0.02,
+    max_rounds: int = MAX_ROUNDS,
 ) -> SparseExactResult:
-    """Exact OT between two point clouds restricted to the kNN support.
+    """Exact OT between two point clouds restricted to the kNN support, refined until certified.
 
     Parameters
     ----------
@@ -88,6 +106,12 @@ def sparse_network_simplex(
         from P itself (the thesis' support); see :mod:`otmorph.transport._coarse_guide`.
     coarse_clusters : int
         Voxel clusters per cloud of the coarse transport, at most.
+    max_gap : float or None
+        Squared Euclidean cost: while the certified gap (cost − lower bound) / cost
+        exceeds it, the support gains the pairs the duals price below zero and
+        the problem is solved again (at most ``max_rounds`` solves in all); None
+        solves once on the kNN support.
+    max_rounds : int
 
     Raises
     ------
@@ -96,56 +120,121 @@ def sparse_network_simplex(
     RuntimeError
         The network simplex reports anything but an optimum.
     """
-    import ot
-
+    if max_gap is not None and not max_gap >= 0:
+        raise ValueError(f"max_gap: expected ≥ 0 or None, received {max_gap}")
+    if max_rounds < 1:
+        raise ValueError(f"max_rounds: expected ≥ 1, received {max_rounds}")
     problem = cloud_problem(x, y, a, b, k, make_feasible, cost, support, guide, coarse_clusters)
     support, a, b = problem.support, problem.a, problem.b
     n, m = support.shape
-    offset = float(support.costs.mean()) + 1.0
-    costs = sparse.coo_matrix(
-        (support.costs + offset, (support.rows, support.columns)), shape=(n, m)
-    )
-    plan, log = ot.emd(a, b, costs, numItermax=_ITERATION_LIMIT, log=True)
-    if log["result_code"] == 0:
-        raise InfeasibleSupportError(
-            f"network simplex: no plan on the {len(support.rows)}-edge support meets both "
-            f"marginals ({n} × {m} points)"
-        )
-    if log["result_code"] != 1:
-        raise RuntimeError(
-            f"network simplex did not reach the optimum: result code {log['result_code']} "
-            f"({log['warning']}); problem {n} × {m} points, {len(support.rows)} edges"
-        )
-    plan = sparse.coo_matrix(plan)
-    keep = plan.data > 0
-    rows, columns, values = plan.row[keep], plan.col[keep], plan.data[keep]
-    squared = support.costs  # look the true costs up by edge
-    edge_keys = support.rows.astype(np.int64) * m + support.columns
-    positions = np.searchsorted(edge_keys, rows.astype(np.int64) * m + columns)
-    value = float(np.sum(values * squared[positions]))  # no BLAS: see _sinkhorn
-    row_error = np.abs(np.bincount(rows, values, n) - a).sum()
-    column_error = np.abs(np.bincount(columns, values, m) - b).sum()
-    bound = None
-    if cost == "sqeuclidean":
-        bound = squared_euclidean_lower_bound(problem.x, problem.y, a, b, np.asarray(log["v"]))
+    knn_edges, added_edges = support.knn_edges, support.added_edges
+    rows, columns, costs = support.rows, support.columns, support.costs
+    rounds = []
+    while True:
+        solved = _solve_on_support(rows, columns, costs, a, b, n, m)
+        value, bound = solved.value, None
+        if cost == "sqeuclidean":
+            bound = squared_euclidean_lower_bound(problem.x, problem.y, a, b, solved.potential_y)
+        gap = None if bound is None else _relative_gap(value, bound)
+        rounds.append({"edges": len(rows), "cost": value, "lower_bound": bound, "gap": gap})
+        if gap is None or max_gap is None:
+            refinement = "not refined"
+            break
+        if gap <= max_gap:
+            refinement = "within max_gap"
+            break
+        if len(rounds) >= max_rounds:
+            refinement = "stopped at max_rounds"
+            break
+        priced = violated_edges(
+            problem.x, problem.y, solved.potential_x, solved.potential_y,
+            tolerance=PRICING_TOLERANCE * max(value, 1e-300),
+        )  # fmt: skip
+        keys = rows * m + columns
+        fresh = np.setdiff1d(priced[:, 0] * m + priced[:, 1], keys, assume_unique=False)
+        if len(fresh) == 0:
+            # no pair prices below zero: the plan is optimal over all pairs, the gap rounding
+            refinement = "optimal over all pairs"
+            break
+        keys = np.union1d(keys, fresh)
+        rows, columns = keys // m, keys % m
+        costs = _edge_costs(problem.x, problem.y, rows, columns, cost)
+    plan_rows, plan_columns, values = solved.rows, solved.columns, solved.values
+    row_error = np.abs(np.bincount(plan_rows, values, n) - a).sum()
+    column_error = np.abs(np.bincount(plan_columns, values, m) - b).sum()
     result = sparse.csr_matrix(
-        (values, (problem.order_x[rows], problem.order_y[columns])), shape=(n, m)
+        (values, (problem.order_x[plan_rows], problem.order_y[plan_columns])), shape=(n, m)
     )
     return SparseExactResult(
         result,
         value,
         float(row_error + column_error),
         {
-            "support_edges": len(support.rows),
-            "knn_edges": support.knn_edges,
-            "added_edges": support.added_edges,
-            "nonzeros": int(keep.sum()),
-            "result_code": int(log["result_code"]),
+            "support_edges": len(rows),
+            "knn_edges": knn_edges,
+            "added_edges": added_edges,
+            "priced_edges": int(len(rows) - len(support.rows)),
+            "nonzeros": len(values),
+            "result_code": solved.result_code,
             # certified: the optimum over *all* pairs lies in [lower_bound, cost]
             "lower_bound": bound,
-            "optimality_gap": None if bound is None else _relative_gap(value, bound),
+            "optimality_gap": gap,
+            "rounds": len(rounds),
+            "first_round_gap": rounds[0]["gap"],
+            "refinement": refinement,
         },
     )
+
+
+@dataclass(frozen=True)
+class _SupportSolution:
+    rows: np.ndarray
+    columns: np.ndarray
+    values: np.ndarray
+    value: float
+    potential_x: np.ndarray  # f, g with f_i + g_j ≤ C_ij on the support's edges
+    potential_y: np.ndarray
+    result_code: int
+
+
+def _solve_on_support(rows, columns, costs, a, b, n, m) -> _SupportSolution:
+    """POT's network simplex on the edges (rows, columns) with costs ``costs``."""
+    import ot
+
+    offset = float(costs.mean()) + 1.0
+    matrix = sparse.coo_matrix((costs + offset, (rows, columns)), shape=(n, m))
+    plan, log = ot.emd(a, b, matrix, numItermax=_ITERATION_LIMIT, log=True)
+    if log["result_code"] == 0:
+        raise InfeasibleSupportError(
+            f"network simplex: no plan on the {len(rows)}-edge support meets both "
+            f"marginals ({n} × {m} points)"
+        )
+    if log["result_code"] != 1:
+        raise RuntimeError(
+            f"network simplex did not reach the optimum: result code {log['result_code']} "
+            f"({log['warning']}); problem {n} × {m} points, {len(rows)} edges"
+        )
+    plan = sparse.coo_matrix(plan)
+    keep = plan.data > 0
+    plan_rows, plan_columns, values = plan.row[keep], plan.col[keep], plan.data[keep]
+    edge_keys = rows.astype(np.int64) * m + columns  # look the true costs up by edge
+    positions = np.searchsorted(edge_keys, plan_rows.astype(np.int64) * m + plan_columns)
+    value = float(np.sum(values * costs[positions]))  # no BLAS: see _sinkhorn
+    # the duals of the shifted costs: u_i + v_j ≤ C_ij + offset, so (u − offset, v) fit C
+    return _SupportSolution(
+        plan_rows.astype(np.int64),
+        plan_columns.astype(np.int64),
+        values,
+        value,
+        np.asarray(log["u"], dtype=np.float64) - offset,
+        np.asarray(log["v"], dtype=np.float64),
+        int(log["result_code"]),
+    )
+
+
+def _edge_costs(x, y, rows, columns, cost: str) -> np.ndarray:
+    squared = np.sum((x[rows] - y[columns]) ** 2, axis=1)
+    return squared if cost == "sqeuclidean" else np.sqrt(squared)
 
 
 def _relative_gap(value: float, bound: float) -> float:
