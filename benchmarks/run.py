@@ -476,7 +476,8 @@ for match in matches:
                                      target))
 """
 _PAIR_TRANSPORT = """
-pairs, records = transport_matches(clouds[0], clouds[1], problems, TransportSettings(), 2)
+pairs, records = transport_matches(clouds[0], clouds[1], problems,
+                                   TransportSettings(max_gap=globals().get("MAX_GAP")), 2)
 FIGURES = {"points": [len(c) for c in clouds], "problems": len(problems), "pairs": len(pairs),
            "segment s": f"{segment_s:.1f}", "match s": f"{match_s - segment_s:.1f}",
            "ot s": f"{time.perf_counter() - problems_started - match_s:.1f}",
@@ -535,11 +536,47 @@ FIGURES["cost ratio none / coarse"] = f"{costs['none'] / costs['coarse']:.3f}"
 CASES["large pair 77k → 326k: segment + match + ot (network simplex, 2 threads)"] = (
     "PRESET = 'large'\n" + _PAIR_SCANS + "# timed\n" + _PAIR_PROBLEMS + _PAIR_TRANSPORT
 )
+CASES["  the same, every problem priced to a certified gap ≤ 2 % (max_gap 0.02)"] = (
+    "PRESET = 'large'\nMAX_GAP = 0.02\n"
+    + _PAIR_SCANS
+    + "# timed\n"
+    + _PAIR_PROBLEMS
+    + _PAIR_TRANSPORT
+)
 CASES["  its transport only, largest problems first vs match order (medians of 3 inside)"] = (
     "PRESET = 'large'\n" + _PAIR_SCANS + _PAIR_PROBLEMS + _SCHEDULES
 )
 CASES["  its transport only, coarse-guided vs raw kNN support (medians of 3 inside)"] = (
     "PRESET = 'large'\n" + _PAIR_SCANS + _PAIR_PROBLEMS + _GUIDES
+)
+# Pricing refinement, round by round, on the large pair's three largest matched problems:
+# the certified gap after 1, 2 and all solves, and the exact optimum (POT's dense ot.emd2)
+# of the smallest of the three beside them.
+_PRICING = """
+import ot
+from otmorph.plants.segment_transport import gaussian_prealignment
+from otmorph.transport import sparse_network_simplex
+sizes = sorted(((len(p.source_points) * len(p.target_points), n) for n, p in enumerate(problems)
+                if p.decay_target is None), reverse=True)[:3]
+# timed
+FIGURES = {}
+for rank, (_, number) in enumerate(sizes):
+    problem = problems[number]
+    x, y = clouds[0][problem.source_points], clouds[1][problem.target_points]
+    x = gaussian_prealignment(x, y)
+    results = [sparse_network_simplex(x, y, max_gap=gap, max_rounds=rounds)
+               for gap, rounds in ((None, 1), (0.0, 2), (0.0, 16))]
+    figures = [f"{len(x)}×{len(y)}"]
+    figures += [f"gap {r.diagnostics['optimality_gap']:.2%} cost {r.cost:.6f} "
+                f"({r.diagnostics['rounds']} solves)" for r in results]
+    if rank == 2:
+        optimum = ot.emd2(np.full(len(x), 1 / len(x)), np.full(len(y), 1 / len(y)),
+                          ot.dist(x, y), numItermax=10**9)
+        figures.append(f"dense exact {optimum:.6f}")
+    FIGURES[f"problem {rank + 1}"] = ", ".join(figures)
+"""
+CASES["  pricing rounds on its three largest problems: gap after 1 / 2 / all solves"] = (
+    "PRESET = 'large'\n" + _PAIR_SCANS + _PAIR_PROBLEMS + _PRICING
 )
 _MILLION = "million-point pair 1M → 1M: segment + match + ot (network simplex, 2 threads; 1 run)"
 CASES[_MILLION] = (
@@ -547,6 +584,7 @@ CASES[_MILLION] = (
 )
 SINGLE_RUN_CASES = {
     _MILLION,
+    "  pricing rounds on its three largest problems: gap after 1 / 2 / all solves",
     "  its transport only, coarse-guided vs raw kNN support (medians of 3 inside)",
     "  its transport only, largest problems first vs match order (medians of 3 inside)",
 }

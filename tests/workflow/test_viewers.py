@@ -277,3 +277,20 @@ def test_the_cli_writes_the_workflows_pages(default_run, tmp_path):
         results / "mixes" / "brown_blue" / "viewer.html"
     ).read_bytes()
     assert (tmp_path / "plant.html").read_bytes() == (plant / "viewer.html").read_bytes()
+
+
+def test_play_runs_the_time_forward_and_pause_holds_it(default_run, browser):
+    with opened(browser, default_run / "results" / "plants" / "sapling" / "viewer.html") as page:
+        state = "window.otmorphViewer.state"
+        assert page.evaluate(f"{state}.time") == 0.0
+        page.click("#play")
+        page.wait_for_function(f"{state}.time > 0.2")
+        page.click("#play")
+        held = page.evaluate(f"{state}.time")
+        assert not page.evaluate(f"{state}.playing")
+        page.wait_for_timeout(300)
+        assert page.evaluate(f"{state}.time") == held
+        assert page.text_content("#play") == "Play"
+        # segment colours: one per match, from the palette
+        page.select_option("#colors", "segments")
+        assert page.evaluate(f"{state}.colorMode") == 1

@@ -63,7 +63,7 @@ class TransportSettings:
     prealign: str = "gaussian"
     guide: str = "coarse"
     coarse_clusters: int = 1000
-    max_gap: float | None = 0.02
+    max_gap: float | None = None
 
     def __post_init__(self):
         if self.solver not in SOLVERS:

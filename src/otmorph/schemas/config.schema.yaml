@@ -261,10 +261,10 @@ properties:
               minimum: 1
               default: 1000
             max_gap:
-              description: "Network simplex; while the certified gap (cost - lower bound on the optimum over all pairs) / cost of a problem exceeds this, the support gains the pairs its duals price below zero and the problem is solved again (at most 16 solves; the artifact records the gap and the solves). null: one solve on the kNN support."
+              description: "Network simplex; while the certified gap (cost - lower bound on the optimum over all pairs) / cost of a problem exceeds this, the support gains the pairs its duals price below zero and the problem is solved again (at most 16 solves; the artifact records the gap and the solves), e.g. 0.02. null (default): one solve on the kNN support, its gap recorded. Pricing can cost several times the solve on real scans."
               type: [number, "null"]
               minimum: 0
-              default: 0.02
+              default: null
         frames_per_time_unit:
           description: Animation frames per unit of scan time (frames are spaced by acquisition time).
           type: number

@@ -42,10 +42,10 @@ def evaluate_sequence(
     transport over the whole clouds (no segmentation, thesis Fig. 4.3) with
     the same solver on the raw kNN support (no Gaussian pre-alignment, no
     coarse guide: those are part of our segment-wise method, not of the
-    thesis' baseline). With the network simplex that support is refined
-    until the plan is certified within ``max_gap`` of the optimum over all
-    pairs, so the baseline is one global exact transport: on the raw support
-    alone it cost up to twice as much and flattered the segment-wise result.
+    thesis' baseline), with the sequence's ``max_gap``. Unrefined (the
+    default) that support keeps the baseline off the global optimum, which
+    flatters the segment-wise result; ``max_gap`` 0.02 makes the baseline one
+    certified global transport.
     Distances are nearest-neighbour distances both ways, in the unit cube
     (the sequence's bounding box scaled so its longest side is 1). With
     ``truths`` (synthetic sequences) both are also compared with the
@@ -142,8 +142,9 @@ def evaluate_sequence(
             "unit_cube_scale": scale,
             "solver": transport_settings.solver,
             "prealign": transport_settings.prealign,
-            "baseline": "one transport over the whole clouds (thesis Fig. 4.3); network "
-            "simplex: certified within max_gap of the optimum over all pairs",
+            "baseline": "one transport over the whole clouds on the raw kNN support "
+            "(thesis Fig. 4.3)",
+            "baseline_max_gap": transport_settings.max_gap,
             "segmentwise_better_on_both_distances": better,
             "reconstructions": records,
             "summary": _pooled(records),

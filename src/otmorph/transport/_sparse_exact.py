@@ -25,8 +25,10 @@ is solved again. Measured on the three largest problems of the synthetic
 ``large`` pair (5k–12k × 9k–15k points): the kNN plans cost 3.1–5.9 % more
 than the exact optimum (POT's dense ``ot.emd2`` on one of them), with gaps
 6.0–9.9 %; the second solve is within 0.4–1.1 % and 4–6 solves reach the
-optimum itself (gap 0). The default ``max_gap`` 0.02 stops at the first
-solve within 2 %.
+optimum itself (gap 0). On real scans it costs more: tomato4d days 1 → 3
+(three problems up to 25k × 103k points, first gaps 4.9–41.6 %) took 705 s
+priced to 2 % against 93 s for one solve each, so it is opt-in
+(``max_gap=None`` by default).
 """
 
 from __future__ import annotations
@@ -80,7 +82,7 @@ def sparse_network_simplex(
     support: Support | None = None,
     guide: str = "coarse",
     coarse_clusters: int = 1000,
-    max_gap: float | None = 0.02,
+    max_gap: float | None = None,
     max_rounds: int = MAX_ROUNDS,
 ) -> SparseExactResult:
     """Exact OT between two point clouds restricted to the kNN support, refined until certified.
@@ -110,7 +112,7 @@ def sparse_network_simplex(
         Squared Euclidean cost: while the certified gap (cost − lower bound) / cost
         exceeds it, the support gains the pairs the duals price below zero and
         the problem is solved again (at most ``max_rounds`` solves in all); None
-        solves once on the kNN support.
+        (default) solves once on the kNN support.
     max_rounds : int
 
     Raises
