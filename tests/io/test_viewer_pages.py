@@ -50,3 +50,24 @@ def test_the_page_needs_nothing_from_the_network():
     html = viewer_html("paint_viewer", "t", "s", {"arrays": {}})
     assert not re.search(r"(src|href)\s*=\s*[\"']?(https?:)?//", html)
     assert "import(" not in html and "fetch(" not in html
+
+
+def test_a_paint_the_shader_cannot_hold_is_refused_by_name():
+    from otmorph.paints.analytic import AnalyticParameters
+    from otmorph.paints.slice_grid import SliceGrid
+    from otmorph.paints.statistics import FlakeTextures
+    from otmorph.stages.viewers import paint_document
+
+    grid = SliceGrid(1, 1, 1, (0, 1))
+    textures = FlakeTextures(
+        [(2, 2)], 1, np.ones((1, 1), np.float32), np.zeros((1, 4), np.int16),
+        np.zeros((1, 2, 3), np.float32), np.zeros((4, 4), np.float32), np.zeros((3, 2)),
+    )  # fmt: skip
+    paint = AnalyticParameters(0.1, np.tile([[0.5, 0.1, 0.9]], (9, 1)), 1.5, np.ones((2, 2, 3)))
+    with pytest.raises(ValueError, match=r"expected ≤ 8 lobes .* received 9"):
+        paint_document(["p"], textures, textures.box_corners[None], [paint], grid, "full", [1.0])
+    fitting = AnalyticParameters(0.1, paint.lobes[:3], 1.5, np.ones((2, 2, 3)))
+    document = paint_document(
+        ["p"], textures, textures.box_corners[None], [fitting], grid, "full", [1.0]
+    )
+    assert document["width"] == 1 and document["rows"] == 1

@@ -25,7 +25,15 @@ from otmorph.paints.slice_grid import SliceGrid
 from otmorph.paints.statistics import FlakeTextures
 from otmorph.plants.interpolate import PointPairs
 from otmorph.plants.segment_colors import scan_pair_colors
-from otmorph.render.car_paint_renderer import GROUND, LIGHT_COLOR, LIGHT_DIRECTION, SHADERS, SKY
+from otmorph.render.car_paint_renderer import (
+    GROUND,
+    LIGHT_COLOR,
+    LIGHT_DIRECTION,
+    MAX_LOBES,
+    MAX_ROWS,
+    SHADERS,
+    SKY,
+)
 from otmorph.render.segmentation_figure import segment_colors
 from otmorph.stages.logs import stage_logger
 from otmorph.stages.mixes import material_paints, material_realiser
@@ -123,6 +131,13 @@ def paint_document(
     if corners.ndim != 4 or corners.shape[0] != len(names) or corners.shape[3] != 3:
         raise ValueError(
             f"corners: expected ({len(names)}, rows, 2 width, 3), received {corners.shape}"
+        )
+    lobes = max(len(paint.lobes) for paint in analytic)
+    if lobes > MAX_LOBES or grid.max_thetaI > MAX_ROWS:
+        # the shader's fixed uniform arrays, as CarPaintRenderer.load checks
+        raise ValueError(
+            f"paint: expected ≤ {MAX_LOBES} lobes and ≤ {MAX_ROWS} θ_I rows for the viewer's "
+            f"shader, received {lobes} and {grid.max_thetaI}"
         )
     tables = np.stack([np.asarray(paint.color_table, dtype=np.float32) for paint in analytic])
     lab_tables = np.stack([linear_rgb_to_lab(table.astype(np.float64)) for table in tables])
