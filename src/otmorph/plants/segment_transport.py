@@ -193,10 +193,10 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
         )
         record.update(result.diagnostics)
         record.update(cost=result.cost, marginal_error=result.marginal_error)
-        gap = result.diagnostics["optimality_gap"]
         if result.diagnostics["refinement"] == "stopped at max_rounds":
             record["warning"] = (
-                f"certified gap to the optimum {gap:.2%} is above max_gap "
+                f"certified gap to the optimum {result.diagnostics['optimality_gap']:.2%} is "
+                "above max_gap "
                 f"{settings.max_gap:.2%} after {result.diagnostics['rounds']} solves "
                 f"({len(x)} × {len(y)} points, {result.diagnostics['support_edges']} edges)"
             )

@@ -117,6 +117,21 @@ def solve_pair(
         )
 
 
+def colored_intervals(transports: list[str | Path], scan_arrays: list[str | Path]):
+    """Each scan interval's point pairs with their start and end colours, in time order.
+
+    Yields
+    ------
+    (PointPairs, (k, 3) float, (k, 3) float)
+        Interval i's pairs (``transports[i]``) and :func:`scan_pair_colors` of
+        scans i and i + 1 (``scan_arrays``; their colours, or the match's).
+    """
+    colors = [read_npz(path).get("colors") for path in scan_arrays]
+    for interval, path in enumerate(transports):
+        pairs = PointPairs.from_arrays(read_npz(path))
+        yield pairs, *scan_pair_colors(pairs, colors[interval], colors[interval + 1])
+
+
 def write_frames(
     transports: list[str | Path],
     scan_arrays: list[str | Path],
@@ -142,13 +157,12 @@ def write_frames(
         )
     started = time.perf_counter()
     schedule = frame_schedule(times, frames_per_time_unit)
-    colors = [read_npz(path).get("colors") for path in scan_arrays]
     progress = Progress("frames", len(schedule))
     arrays: dict[str, np.ndarray] = {}
     intervals = []
-    for interval, path in enumerate(transports):
-        pairs = PointPairs.from_arrays(read_npz(path))
-        start_color, end_color = scan_pair_colors(pairs, colors[interval], colors[interval + 1])
+    for interval, (pairs, start_color, end_color) in enumerate(
+        colored_intervals(transports, scan_arrays)
+    ):
         intervals.append({"interval": interval, "points": len(pairs)})
         for frame in (f for f in schedule if f.interval == interval):
             key = f"{frame.number:04d}"

@@ -12,19 +12,16 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
-from otmorph.io.artifacts import read_npz
+from otmorph.io.artifacts import read_json, read_npz
 from otmorph.io.viewer_pages import packed_array, write_viewer_page
 from otmorph.paints.analytic import AnalyticParameters
 from otmorph.paints.color import WHITE_D65, XYZ_TO_RGB, linear_rgb_to_lab
 from otmorph.paints.slice_grid import SliceGrid
 from otmorph.paints.statistics import FlakeTextures
-from otmorph.plants.interpolate import PointPairs
-from otmorph.plants.segment_colors import scan_pair_colors
 from otmorph.render.car_paint_renderer import (
     GROUND,
     LIGHT_COLOR,
@@ -38,6 +35,7 @@ from otmorph.render.segmentation_figure import segment_colors
 from otmorph.stages.logs import stage_logger
 from otmorph.stages.mixes import material_paints, material_realiser
 from otmorph.stages.paint_render import UV_SCALE, paint_for_rendering
+from otmorph.stages.transport import colored_intervals
 
 
 def write_paint_viewer(
@@ -75,25 +73,16 @@ def write_mix_viewer(
     output_page: str | Path,
 ) -> None:
     """mix_viewer: the mix's paints on sliders, starting at the first configured weights."""
-    summary = json.loads(Path(mix_summary).read_text(encoding="utf-8"))
+    summary = read_json(mix_summary)
     arrays = read_npz(material)
     realiser = material_realiser(arrays)
     names = summary["paints"]
     unit = np.eye(len(names))
     # each paint's own box corners in the texture layout; the page weighs them
     corners = np.stack([realiser.box_corners(unit_weights) for unit_weights in unit])
-    textures = FlakeTextures(
-        list(realiser.material.sizes),
-        realiser.material.num_slices,
-        realiser.cdf,
-        realiser.inverse_cdf,
-        corners[0],
-        realiser.random,
-        realiser.offsets,
-    )
     document = paint_document(
         names,
-        textures,
+        realiser.realise(unit[0]),  # the shared inverse CDF, random texture, offsets, levels
         corners,
         material_paints(arrays),
         SliceGrid.from_dict(summary["slice_grid"]),
@@ -212,13 +201,12 @@ def write_plant_viewer(
         )
     if max_points < 1:
         raise ValueError(f"max_points: expected ≥ 1, received {max_points}")
-    colors = [read_npz(path).get("colors") for path in scan_arrays]
     rng = np.random.default_rng(seed)
     intervals, arrays = [], {}
     lowest, highest = np.full(3, np.inf), np.full(3, -np.inf)
-    for interval, path in enumerate(transports):
-        pairs = PointPairs.from_arrays(read_npz(path))
-        start_color, end_color = scan_pair_colors(pairs, colors[interval], colors[interval + 1])
+    for interval, (pairs, start_color, end_color) in enumerate(
+        colored_intervals(transports, scan_arrays)
+    ):
         shown = np.arange(len(pairs))
         if len(pairs) > max_points:
             shown = np.sort(rng.choice(len(pairs), size=max_points, replace=False))
