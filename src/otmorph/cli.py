@@ -251,7 +251,7 @@ def _paint_viewer(arguments):
             "material": mix / "material.npz",
             "mix_summary": mix / "material.json",
             "mode": arguments.mode,
-            "weights": [arguments.weights] if arguments.weights else _equal_weights(mix),
+            "weights": [arguments.weights] if arguments.weights else None,
             "output_page": arguments.output,
         }
     return write_paint_viewer, {
@@ -272,14 +272,6 @@ def _paint_folder(paint: Path) -> dict:
         "paint_summary": paint / "ingest" / "paint.json",
         "ingest": paint / "ingest" / "flakes.npz",
     }
-
-
-def _equal_weights(mix: Path) -> list[list[float]]:
-    """Equal weights for the mix's paints (the page's start when none are given)."""
-    from otmorph.io.artifacts import read_json
-
-    count = len(read_json(mix / "material.json")["paints"])
-    return [[1.0 / count] * count]
 
 
 def _plant_viewer(arguments):

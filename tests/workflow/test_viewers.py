@@ -294,3 +294,32 @@ def test_play_runs_the_time_forward_and_pause_holds_it(default_run, browser):
         # segment colours: one per match, from the palette
         page.select_option("#colors", "segments")
         assert page.evaluate(f"{state}.colorMode") == 1
+
+
+def test_the_cli_refuses_bad_input_by_name_and_writes_nothing(default_run, tmp_path, capsys):
+    results = default_run / "results"
+    plant = results / "plants" / "sapling"
+    page = tmp_path / "page.html"
+    cases = {
+        "weights: expected a sum of 1, received [0.5, 0.7]": [
+            "paint-viewer", "--mix", str(results / "mixes" / "brown_blue"),
+            "--weights", "0.5", "0.7", "--output", str(page),
+        ],
+        "weights: expected 2 finite numbers": [
+            "paint-viewer", "--mix", str(results / "mixes" / "brown_blue"),
+            "--weights", "1", "--output", str(page),
+        ],
+        f"{tmp_path / 'none'}/material.json: file does not exist": [
+            "paint-viewer", "--mix", str(tmp_path / "none"), "--output", str(page),
+        ],
+        "scan_arrays: expected 2 for 2 scan times, received 1": [
+            "plant-viewer", "--sequence", "s",
+            "--transports", str(plant / "transport" / "000_001.npz"),
+            "--scans", str(plant / "ingest" / "scan_000.npz"),
+            "--times", "0", "1", "--output", str(page),
+        ],
+    }  # fmt: skip
+    for message, command in cases.items():
+        assert main(command) == 2, message
+        assert message in capsys.readouterr().err
+        assert not page.exists()

@@ -20,6 +20,7 @@ from otmorph.io.artifacts import read_json, read_npz
 from otmorph.io.viewer_pages import packed_array, write_viewer_page
 from otmorph.paints.analytic import AnalyticParameters
 from otmorph.paints.color import WHITE_D65, XYZ_TO_RGB, linear_rgb_to_lab
+from otmorph.paints.mixing import checked_weights
 from otmorph.paints.slice_grid import SliceGrid
 from otmorph.paints.statistics import FlakeTextures
 from otmorph.render.car_paint_renderer import (
@@ -69,14 +70,20 @@ def write_mix_viewer(
     material: str | Path,
     mix_summary: str | Path,
     mode: str,
-    weights: list[list[float]],
+    weights: list[list[float]] | None,
     output_page: str | Path,
 ) -> None:
-    """mix_viewer: the mix's paints on sliders, starting at the first configured weights."""
+    """mix_viewer: the mix's paints on sliders, starting at the first weight vector given.
+
+    ``weights`` None starts at equal weights; a vector is checked as paint_realise checks it
+    (one per paint, summing to 1).
+    """
     summary = read_json(mix_summary)
+    names = summary["paints"]
+    start = np.full(len(names), 1.0 / len(names)) if not weights else weights[0]
+    start = checked_weights(start, len(names))
     arrays = read_npz(material)
     realiser = material_realiser(arrays)
-    names = summary["paints"]
     unit = np.eye(len(names))
     # each paint's own box corners in the texture layout; the page weighs them
     corners = np.stack([realiser.box_corners(unit_weights) for unit_weights in unit])
@@ -87,7 +94,7 @@ def write_mix_viewer(
         material_paints(arrays),
         SliceGrid.from_dict(summary["slice_grid"]),
         mode=mode,
-        initial_weights=[float(value) for value in weights[0]],
+        initial_weights=start.tolist(),
     )
     write_viewer_page(
         output_page, "paint_viewer", f"mix {mix}", f"{' + '.join(names)}, mode {mode}", document
@@ -194,11 +201,15 @@ def write_plant_viewer(
     ``(1 − t) c_start + t c_end`` and opacity ``1 − t`` for pairs that fade: what
     the frames stage writes at its frames' t.
     """
-    if len(transports) != len(times) - 1 or len(scan_names) != len(times):
-        raise ValueError(
-            f"transports, scan_names: expected {len(times) - 1} intervals and {len(times)} "
-            f"names for {len(times)} times, received {len(transports)} and {len(scan_names)}"
-        )
+    for name, given, expected in (
+        ("transports", transports, len(times) - 1),
+        ("scan_arrays", scan_arrays, len(times)),
+        ("scan_names", scan_names, len(times)),
+    ):
+        if len(given) != expected:
+            raise ValueError(
+                f"{name}: expected {expected} for {len(times)} scan times, received {len(given)}"
+            )
     if max_points < 1:
         raise ValueError(f"max_points: expected ≥ 1, received {max_points}")
     rng = np.random.default_rng(seed)
