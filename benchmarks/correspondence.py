@@ -16,7 +16,15 @@ in units of the case's bounding box (longest side 1). Methods:
   subsamples of the whole clouds, interpolated the same way;
 * ``hold``: the nearer input scan, unchanged;
 * ``true``: the same segment-wise transport given the true organs and their
-  correspondence (synthetic cases).
+  correspondence (synthetic cases);
+* ``true segments``: the true organs as segments, names hidden, matched by
+  otmorph's candidates as unlabelled segments would be: the gap between it and
+  ``otmorph`` is the segmentation's share of the loss, the gap between it and
+  ``true`` the matching's.
+
+Beside them, per synthetic case, the segmentation's purity on each scan (share
+of points whose segment's most common organ is their own) and its segment and
+organ counts.
 
 Writes ``benchmarks/output/correspondence.md`` (the table) and ``.json``.
 Cases are built here, apart from the test fixtures: the organ plants of
@@ -309,11 +317,19 @@ def _settings(labels: str, overrides: dict | None = None) -> dict:
     return config["plants"]["case"]
 
 
-def segmentwise(case: Case, t: float, truth_correspondence: bool = False):
-    """Reconstruction at local time t by the segment-wise method (or with the true organs)."""
-    labels = "parts" if truth_correspondence else case.labels
+def segmentwise(
+    case: Case, t: float, truth_correspondence: bool = False, true_segments: bool = False
+):
+    """Reconstruction at local time t by the segment-wise method.
+
+    ``truth_correspondence``: the true organs, matched by name; ``true_segments``:
+    the true organs, matched by otmorph's candidates (names not used).
+    Returns the reconstruction, the correspondence and the two segmentations.
+    """
+    labels = "parts" if truth_correspondence or true_segments else case.labels
+    consistent = labels != "none" and not true_segments
     settings = _settings(
-        labels, {"match": {"consistent_labels": labels != "none"}, "segment": dict(SEGMENT)}
+        labels, {"match": {"consistent_labels": consistent}, "segment": dict(SEGMENT)}
     )
     names = case.names
     if labels != "none":
@@ -362,7 +378,21 @@ def segmentwise(case: Case, t: float, truth_correspondence: bool = False):
         TransportSettings(**settings["transport"]),
         threads=2,
     )
-    return interpolate(pairs, t), result
+    return interpolate(pairs, t), result, segmentations
+
+
+def segment_purity(segmentation, names) -> dict:
+    """Share of points whose segment's most common true organ is their own; counts."""
+    segments = segmentation.point_segments
+    _, organ = np.unique(names, return_inverse=True)
+    table = np.zeros((segmentation.count, organ.max() + 1), dtype=np.int64)
+    np.add.at(table, (segments, organ), 1)
+    majority = table.argmax(axis=1)
+    return {
+        "purity": float(np.mean(majority[segments] == organ)),
+        "segments": len(np.unique(segments)),
+        "organs": int(organ.max() + 1),
+    }
 
 
 def global_ot(case: Case, t: float):
@@ -396,7 +426,7 @@ def run_case(case: Case) -> dict:
     scale = 1.0 / float(np.max(np.ptp(everything, axis=0)))
     row = {"case": case.name}
     started = time.perf_counter()
-    reconstruction, result = segmentwise(case, t)
+    reconstruction, result, segmentations = segmentwise(case, t)
     row["seconds"] = time.perf_counter() - started
     row["otmorph"] = measure(reconstruction, case.truth, scale)
     row["chosen"] = result.chosen
@@ -406,29 +436,54 @@ def run_case(case: Case) -> dict:
     row["hold"] = measure(case.points[0] if t <= 0.5 else case.points[1], case.truth, scale)
     if case.names is not None:
         row["true"] = measure(segmentwise(case, t, truth_correspondence=True)[0], case.truth, scale)
+        if case.labels == "none":
+            found, unnamed, _ = segmentwise(case, t, true_segments=True)
+            row["true segments"] = measure(found, case.truth, scale)
+            row["true segments chosen"] = unnamed.chosen
+            row["segmentation"] = [
+                segment_purity(s, n) for s, n in zip(segmentations, case.names, strict=True)
+            ]
     return row
 
 
 def table(rows) -> str:
     lines = [
         "| held-out case | otmorph | one global OT | hold nearest | true correspondences "
+        "| true segments, otmorph's matching | segment purity P / Q (segments / organs) "
         "| chosen (cost / global) | better than global on both |",
-        "|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
 
     def cell(pair):
         return f"{pair[0]:.4f} / {pair[1]:.4f}" if pair else "—"
+
+    def purity(sides):
+        if not sides:
+            return "—"
+        return " / ".join(
+            f"{side['purity']:.2f} ({side['segments']} / {side['organs']})" for side in sides
+        )
 
     for row in rows:
         better = row["otmorph"][0] < row["global OT"][0] and row["otmorph"][1] < row["global OT"][1]
         lines.append(
             f"| {row['case']} | {cell(row['otmorph'])} | {cell(row['global OT'])} | "
             f"{cell(row['hold'])} | {cell(row.get('true'))} | "
+            f"{cell(row.get('true segments'))} | {purity(row.get('segmentation'))} | "
             f"{row['chosen']} ({row['ratio_to_global']:.2f}) | {'yes' if better else '**no**'} |"
         )
     ours = np.mean([np.mean(r["otmorph"]) for r in rows if "true" in r])
     ideal = np.mean([np.mean(r["true"]) for r in rows if "true" in r])
+    unnamed = [r for r in rows if "true segments" in r]
+    wins = sum(
+        r["true segments"][0] < r["global OT"][0] and r["true segments"][1] < r["global OT"][1]
+        for r in unnamed
+    )
     lines.append("")
+    lines.append(
+        f"Given the true organs as unnamed segments, otmorph's matching beats one global OT on "
+        f"both distances in {wins} of {len(unnamed)} unlabelled synthetic cases."
+    )
     lines.append(
         f"Mean of both distances over the cases with truth: otmorph {ours:.4f}, true "
         f"correspondences {ideal:.4f} (ratio {ours / ideal:.2f})."

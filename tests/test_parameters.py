@@ -47,6 +47,7 @@ LIBRARY_DEFAULTS = [
     ("plants.segment.min_segment_fraction", segment_thin_structures, "min_segment_fraction"),
     ("plants.segment.skeleton", segment_thin_structures, "skeleton"),
     ("plants.segment.level_width", segment_thin_structures, "level_width"),
+    ("plants.segment.bifurcation_rule", segment_thin_structures, "bifurcation_rule"),
     ("plants.segment.contact_distance", hierarchy_from_labels, "distance"),
     ("plants.segment.root", hierarchy_from_labels, "root"),
     ("plants.match.wasserstein_points", match_segments, "wasserstein_points"),

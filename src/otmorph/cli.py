@@ -323,6 +323,7 @@ def _segment(arguments):
             "min_segment_fraction": arguments.min_segment_fraction,
             "skeleton": arguments.skeleton,
             "level_width": arguments.level_width,
+            "bifurcation_rule": arguments.bifurcation_rule,
             "contact_distance": arguments.contact_distance,
             "root": root,
         },
@@ -598,6 +599,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_option(command, "plants.segment.min_segment_fraction")
     add_option(command, "plants.segment.skeleton")
     add_option(command, "plants.segment.level_width")
+    add_option(command, "plants.segment.bifurcation_rule")
     add_option(command, "plants.segment.contact_distance")
     add_option(command, "plants.segment.root")
     command.add_argument("--output-arrays", required=True)

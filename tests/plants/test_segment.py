@@ -5,7 +5,12 @@ import pytest
 
 from otmorph.plants.evaluate import adjusted_rand_index
 from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
-from otmorph.synthetic.plants import PlantModel, branch_cut_labels, synthetic_scan
+from otmorph.synthetic.plants import (
+    PlantModel,
+    axis_labels,
+    branch_cut_labels,
+    synthetic_scan,
+)
 from tests.plants.wide_leaves import Leaf, seedling, two_wide_leaves
 
 TIMES = [0.0, 1.5, 3.0, 4.5]
@@ -62,17 +67,36 @@ def test_segments_out_of_reach_are_hung_under_the_nearest(rng):
 def test_thin_structure_segmentation_agrees_with_the_parts(sequence):
     model, scans = sequence
     for scan in scans:
-        segmentation = segment_thin_structures(scan.points, "z", k=15, bifurcation_length=0.15)
-        assert _is_tree(segmentation)
-        truth = adjusted_rand_index(scan.true_labels, segmentation.point_segments)
-        ideal = adjusted_rand_index(branch_cut_labels(model, scan), segmentation.point_segments)
-        # The method cuts the stem at every bifurcation, which alone limits the ARI against the
-        # true parts to 0.50–0.66 on these plants (the ideal's own ARI); wide leaf blades are
-        # not thin structures and are split further. Measured: truth 0.31–0.46, ideal 0.59–0.72.
-        assert truth > 0.25 and ideal > 0.5, (truth, ideal)
-        root_part = np.bincount(scan.true_labels[segmentation.members(segmentation.root)]).argmax()
-        assert root_part == 0  # rooted at the stem
-        assert segmentation.details["bridged_components"] == 0
+        axes, thesis = (
+            segment_thin_structures(
+                scan.points, "z", k=15, bifurcation_length=0.15, bifurcation_rule=rule
+            )
+            for rule in ("main_axis", "thesis")
+        )
+        for segmentation in (axes, thesis):
+            assert _is_tree(segmentation)
+            root_part = np.bincount(scan.true_labels[segmentation.members(segmentation.root)])
+            assert root_part.argmax() == 0  # rooted at the stem
+            assert segmentation.details["bridged_components"] == 0
+        scores = {
+            (name, target): adjusted_rand_index(labels, segmentation.point_segments)
+            for name, segmentation in (("axes", axes), ("thesis", thesis))
+            for target, labels in (
+                ("parts", scan.true_labels),
+                ("cut", branch_cut_labels(model, scan)),
+                ("axes", axis_labels(model, scan)),
+            )
+        }
+        # Each rule finds its own partition: the thesis cuts the stem at every
+        # bifurcation (measured ARI 0.61-0.79 against that cut), the main axis keeps
+        # the stem whole and a branch with its leaf (0.77-0.88 against those axes).
+        assert scores["thesis", "cut"] > 0.5 and scores["axes", "axes"] > 0.7, scores
+        assert scores["axes", "axes"] > scores["thesis", "axes"] + 0.2, scores
+        assert scores["thesis", "cut"] > scores["axes", "cut"] + 0.2, scores
+        # Against the true parts the axes are nearer (0.55-0.63 against 0.32-0.46).
+        assert scores["axes", "parts"] > scores["thesis", "parts"], scores
+        assert axes.count < thesis.count
+        assert axes.details["bifurcation_rule"] == "main_axis"
 
 
 def test_threshold_in_units_or_height(sequence):
@@ -176,3 +200,28 @@ def test_level_set_parameters_are_checked(rng):
         segment_thin_structures(points, skeleton="reeb")
     with pytest.raises(ValueError, match="level_width"):
         segment_thin_structures(points, skeleton="level_sets", level_width=0)
+
+
+def test_the_main_axis_keeps_the_stem_whole_across_its_junctions():
+    """A stem with two twigs: the thesis cuts it into three pieces, the main axis not at all."""
+    stem = np.column_stack([np.zeros(101), np.zeros(101), np.linspace(0, 100, 101)])
+    twigs = [
+        np.column_stack([np.linspace(1, 25, 25), np.zeros(25), np.full(25, height)])
+        for height in (30.0, 60.0)
+    ]
+    points = np.concatenate([stem, *twigs])
+    twig = np.repeat([0, 1, 2], [101, 25, 25])
+    settings = {"k": 4, "bifurcation_length": 10, "bifurcation_unit": "units", "voxel_fraction": 0}
+    axes = segment_thin_structures(points, **settings)
+    thesis = segment_thin_structures(points, bifurcation_rule="thesis", **settings)
+    assert axes.count == 3 and thesis.count == 5
+    # main axis: the whole stem is one segment, the root, parent of both twigs
+    assert len(np.unique(axes.point_segments[twig == 0])) == 1
+    assert axes.point_segments[0] == axes.root
+    for label in (1, 2):
+        (segment,) = np.unique(axes.point_segments[twig == label])
+        assert axes.parents[segment] == axes.root
+    # thesis: the stem ends at the first twig; the piece above it is the lower twig's sibling
+    assert len(np.unique(thesis.point_segments[twig == 0])) == 3
+    with pytest.raises(ValueError, match="bifurcation_rule"):
+        segment_thin_structures(points, bifurcation_rule="longest")

@@ -40,6 +40,7 @@ from otmorph.voxels import voxel_centroids
 
 VIRTUAL = -1
 SKELETONS = ("spanning_tree", "level_sets")
+BIFURCATION_RULES = ("main_axis", "thesis")
 
 
 @dataclass(frozen=True)
@@ -239,6 +240,7 @@ def segment_thin_structures(
     min_segment_fraction: float = 0.01,
     skeleton: str = "spanning_tree",
     level_width: float = 0.04,
+    bifurcation_rule: str = "main_axis",
 ) -> Segmentation:
     """Segment an unlabelled scan of a thin-structured plant (kNN → skeleton → bifurcations).
 
@@ -274,6 +276,19 @@ def segment_thin_structures(
     level_width : float
         Width of a geodesic band for ``skeleton="level_sets"``, as a fraction
         of the plant's height.
+    bifurcation_rule : {"main_axis", "thesis"}
+        What a bifurcation of the spanning tree cuts (the level-set tree
+        always cuts every long child: its junction pieces are where organs
+        leave one another, and two cotyledons at an apex are two organs, not
+        a stem's continuation and a side organ). ``"thesis"``: every child with m_u > c
+        starts a segment, so the stem ends at its first branching and each of
+        its pieces between junctions is a segment of its own. ``"main_axis"``:
+        the child reaching farthest (largest m_u plus its edge) continues its
+        parent's segment and the other long children start segments: one
+        segment per botanical axis (the stem from base to apex, each branch
+        with what it carries beyond its own junctions). Which pieces a
+        thesis cut makes depends on where branches leave the stem on that
+        date, so they are not the same pieces on two dates; the axes are.
     """
     points = checked_points(points, "points", minimum=2)
     if k < 1:
@@ -284,6 +299,10 @@ def segment_thin_structures(
         )
     if skeleton not in SKELETONS:
         raise ValueError(f"skeleton: expected one of {SKELETONS}, received {skeleton!r}")
+    if bifurcation_rule not in BIFURCATION_RULES:
+        raise ValueError(
+            f"bifurcation_rule: expected one of {BIFURCATION_RULES}, received {bifurcation_rule!r}"
+        )
     if not bifurcation_length > 0:
         raise ValueError(f"bifurcation_length: expected > 0, received {bifurcation_length}")
     if not level_width > 0:
@@ -324,7 +343,11 @@ def segment_thin_structures(
             graph, root_point, level_width * height if height > 0 else 1.0
         )
     root_node = int(node_of_point[root_point])
-    node_segments, parents = _cut_at_bifurcations(order, parent_node, edge_length, threshold)
+    if skeleton == "level_sets":
+        bifurcation_rule = "thesis"
+    node_segments, parents = _cut_at_bifurcations(
+        order, parent_node, edge_length, threshold, bifurcation_rule == "main_axis"
+    )
     root = int(node_segments[root_node])  # the segment of the tree's root has no parent
     point_segments = node_segments[node_of_point][cell_of_point]
     point_segments, parents, root, merged = _merge_small_segments(
@@ -336,6 +359,7 @@ def segment_thin_structures(
         "k": int(k),
         "bifurcation_length": float(bifurcation_length),
         "bifurcation_unit": bifurcation_unit,
+        "bifurcation_rule": bifurcation_rule,
         "threshold_units": float(threshold),
         "voxel_fraction": float(voxel_fraction),
         "graph_nodes": int(n),
@@ -382,11 +406,13 @@ def _level_set_tree(graph: csr_matrix, root: int, width: float):
     return order, parent, edge_length, piece.astype(np.int64)
 
 
-def _cut_at_bifurcations(order, parent_node, edge_length, threshold):
+def _cut_at_bifurcations(order, parent_node, edge_length, threshold, main_axis=False):
     """Apply the bifurcation rule of §4.3.2 to a rooted tree of nodes.
 
     For every node v the longest path m_v down its subtree; wherever more
-    than one child u has m_u > c the edges (v, u) to those children are cut.
+    than one child u has m_u > c the edges (v, u) to those children are cut
+    (with ``main_axis``, all but the one to the child reaching farthest, the
+    lowest-numbered node among equals).
 
     Parameters
     ----------
@@ -398,6 +424,8 @@ def _cut_at_bifurcations(order, parent_node, edge_length, threshold):
         Length of the edge from every node to its parent (scan units).
     threshold : float
         c, scan units.
+    main_axis : bool
+        Keep the farthest-reaching child of every bifurcation in its parent's segment.
 
     Returns
     -------
@@ -418,6 +446,12 @@ def _cut_at_bifurcations(order, parent_node, edge_length, threshold):
     long_child = (parent_node >= 0) & (longest > threshold)
     long_children_per_node = np.bincount(parent_node[long_child], minlength=n)
     cut = long_child & (long_children_per_node[np.maximum(parent_node, 0)] > 1)
+    if main_axis:
+        candidates = np.flatnonzero(cut)
+        reach = longest[candidates] + edge_length[candidates]
+        ranked = candidates[np.lexsort((candidates, -reach, parent_node[candidates]))]
+        _, first = np.unique(parent_node[ranked], return_index=True)
+        cut[ranked[first]] = False
     keep = (parent_node >= 0) & ~cut
     kept = coo_matrix(
         (np.ones(int(keep.sum())), (np.flatnonzero(keep), parent_node[keep])), shape=(n, n)
@@ -537,7 +571,7 @@ def segment_with_settings(
     up_axis : {"x", "y", "z"}
     settings : dict
         k, bifurcation_length, bifurcation_unit, voxel_fraction,
-        min_segment_fraction, skeleton, level_width (unlabelled);
+        min_segment_fraction, skeleton, level_width, bifurcation_rule (unlabelled);
         contact_distance, root (labelled).
     labels : (n,) int, optional
     names : sequence of str, optional
@@ -553,6 +587,7 @@ def segment_with_settings(
             min_segment_fraction=settings["min_segment_fraction"],
             skeleton=settings["skeleton"],
             level_width=settings["level_width"],
+            bifurcation_rule=settings["bifurcation_rule"],
         )
     return hierarchy_from_labels(
         points,

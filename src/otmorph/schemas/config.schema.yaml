@@ -168,6 +168,11 @@ properties:
               type: number
               exclusiveMinimum: 0
               default: 0.04
+            bifurcation_rule:
+              description: Unlabelled scans with skeleton spanning_tree; at a bifurcation, main_axis lets the child reaching farthest continue its parent's segment (one segment per axis, the stem whole from base to apex), thesis cuts every long child off (the stem in pieces between its junctions). The level_sets tree always cuts every long child.
+              type: string
+              enum: [main_axis, thesis]
+              default: main_axis
             contact_distance:
               description: Labelled scans; segments closer than this are parent and child (scan units; null = 3 × median point spacing).
               type: [number, "null"]

@@ -489,3 +489,18 @@ def branch_cut_labels(model: PlantModel, scan: SyntheticScan) -> np.ndarray:
     stem = labels == 0
     labels[stem] = 1000 + np.searchsorted(cuts, scan.true_points[stem, 2])
     return labels
+
+
+def axis_labels(model: PlantModel, scan: SyntheticScan) -> np.ndarray:
+    """True part labels merged into botanical axes, (n,) int64.
+
+    A part that starts at its parent's tip (attach 1: the apex leaf on the
+    stem, a branch's leaf) continues its parent's axis and takes its label,
+    so the stem with its apex leaf is one axis and every branch with its leaf
+    another: the partition the ``main_axis`` bifurcation rule aims at.
+    """
+    axis = {}
+    for part in sorted(model.parts, key=lambda part: part.label):
+        continues = part.parent >= 0 and part.attach >= 1.0
+        axis[part.label] = axis[part.parent] if continues else part.label
+    return np.array([axis[int(label)] for label in scan.true_labels], dtype=np.int64)
