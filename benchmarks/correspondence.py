@@ -42,14 +42,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import ot
 
 from otmorph.config import validate_config
 from otmorph.io.scans import load_scan
 from otmorph.io.segmentation import segmentation_arrays
 from otmorph.plants.correspondence import correspond_with_settings
-from otmorph.plants.evaluate import nearest_distances
-from otmorph.plants.interpolate import PointPairs, interpolate
+from otmorph.plants.evaluate import contingency_table, global_exact_pairs, nearest_distances
+from otmorph.plants.interpolate import interpolate
 from otmorph.plants.segment import segment_with_settings
 from otmorph.plants.segment_transport import TransportSettings, transport_matches
 from otmorph.plants.virtual import virtual_segments
@@ -383,33 +382,16 @@ def segmentwise(
 
 def segment_purity(segmentation, names) -> dict:
     """Share of points whose segment's most common true organ is their own; counts."""
-    segments = segmentation.point_segments
-    _, organ = np.unique(names, return_inverse=True)
-    table = np.zeros((segmentation.count, organ.max() + 1), dtype=np.int64)
-    np.add.at(table, (segments, organ), 1)
-    majority = table.argmax(axis=1)
+    table = contingency_table(names, segmentation.point_segments)
     return {
-        "purity": float(np.mean(majority[segments] == organ)),
-        "segments": len(np.unique(segments)),
-        "organs": int(organ.max() + 1),
+        "purity": float(table.max(axis=0).sum() / table.sum()),
+        "segments": table.shape[1],
+        "organs": table.shape[0],
     }
 
 
 def global_ot(case: Case, t: float):
-    rng = np.random.default_rng(0)
-    samples = []
-    for points in case.points:
-        chosen = rng.choice(len(points), min(GLOBAL_POINTS, len(points)), replace=False)
-        samples.append(points[np.sort(chosen)])
-    x, y = samples
-    plan = ot.emd(
-        np.full(len(x), 1 / len(x)), np.full(len(y), 1 / len(y)), ot.dist(x, y), numItermax=10**8
-    )
-    rows, columns = np.nonzero(plan > 1e-12)
-    pairs = PointPairs(
-        x[rows], y[columns], *(np.zeros(len(rows), np.int64),) * 3, np.zeros(len(rows), bool)
-    )
-    return interpolate(pairs, t)
+    return interpolate(global_exact_pairs(*case.points, GLOBAL_POINTS), t)
 
 
 def measure(reconstruction, truth, scale):

@@ -1,13 +1,12 @@
 """Candidate matchings chosen by the motion they imply; the failure modes of the walk alone."""
 
 import numpy as np
-import ot
 import pytest
 
 import otmorph.plants.correspondence as correspondence_module
 from otmorph.io.segmentation import segmentation_arrays, segmentation_from_arrays
 from otmorph.plants.correspondence import MatchingCost, correspond
-from otmorph.plants.evaluate import nearest_distances
+from otmorph.plants.evaluate import global_exact_pairs, nearest_distances
 from otmorph.plants.interpolate import interpolate
 from otmorph.plants.match import match_segments
 from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
@@ -164,20 +163,6 @@ def test_wide_leaves_cut_into_strips_are_reconstructed_better_than_by_the_walk()
     assert errors["chosen"][1] < errors["walk"][1]
 
 
-def _global_middle(points_p, points_q, t, count=2000):
-    """One exact transport between evenly drawn subsamples of the whole clouds, at t."""
-    rng = np.random.default_rng(0)
-    x, y = (
-        points[np.sort(rng.choice(len(points), min(count, len(points)), replace=False))]
-        for points in (points_p, points_q)
-    )
-    plan = ot.emd(
-        np.full(len(x), 1 / len(x)), np.full(len(y), 1 / len(y)), ot.dist(x, y), numItermax=10**7
-    )
-    rows, columns = np.nonzero(plan > 1e-12)
-    return (1 - t) * x[rows] + t * y[columns]
-
-
 @pytest.mark.parametrize("seed", [12, 15])
 def test_segments_along_axes_beat_one_global_transport_where_the_thesis_cut_does_not(seed):
     """A branching plant whose stem lengthens and grows new branches, scans 0 and 2 of 3.
@@ -195,7 +180,7 @@ def test_segments_along_axes_beat_one_global_transport_where_the_thesis_cut_does
     def distances(middle):
         return nearest_distances(middle, truth).mean(), nearest_distances(truth, middle).mean()
 
-    baseline = distances(_global_middle(points_p, points_q, 0.5))
+    baseline = distances(interpolate(global_exact_pairs(points_p, points_q, 2000), 0.5))
     errors = {}
     for rule in ("main_axis", "thesis"):
         segmentations = [

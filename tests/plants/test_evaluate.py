@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from otmorph.plants.evaluate import adjusted_rand_index
+from otmorph.plants.evaluate import adjusted_rand_index, contingency_table, global_exact_pairs
 
 
 def test_adjusted_rand_index_properties(rng):
@@ -26,3 +26,25 @@ def test_nearest_neighbour_statistics_measure_a_known_offset(rng):
         assert direction["mean"] == pytest.approx(0.1) and direction["max"] == pytest.approx(0.1)
     with pytest.raises(ValueError, match="scale"):
         nearest_neighbour_statistics(grid, grid, scale=0.0)
+
+
+def test_contingency_table_counts_points_per_class_pair():
+    table = contingency_table(["b", "a", "a", "b", "b"], [7, 7, 3, 3, 3])
+    np.testing.assert_array_equal(table, [[1, 1], [2, 1]])  # rows a, b; columns 3, 7
+    with pytest.raises(ValueError, match="truth, predicted"):
+        contingency_table([1, 2], [1])
+
+
+def test_the_global_baseline_moves_every_point_and_pairs_a_translation_with_itself(rng):
+    points_p = rng.normal(size=(60, 3))
+    points_q = points_p[::-1] + np.array([0.01, 0.0, 0.0])
+    pairs = global_exact_pairs(points_p, points_q, count=100)
+    # all points taken (fewer than count), each P point sent to its own translate
+    assert len(pairs) == 60
+    np.testing.assert_allclose(pairs.end - pairs.start, np.tile([0.01, 0.0, 0.0], (60, 1)))
+    smaller = global_exact_pairs(points_p, rng.normal(size=(90, 3)), count=40)
+    assert len(np.unique(smaller.start, axis=0)) == 40 and len(np.unique(smaller.end, axis=0)) == 40
+    with pytest.raises(ValueError, match="count"):
+        global_exact_pairs(points_p, points_q, count=0)
+    with pytest.raises(ValueError, match="points_q"):
+        global_exact_pairs(points_p, points_q[:, :2], count=10)

@@ -3,20 +3,21 @@
 from __future__ import annotations
 
 import numpy as np
+import ot
 from scipy.spatial import cKDTree
 from scipy.special import comb
 
 from otmorph.arrays import checked_points
+from otmorph.plants.interpolate import PointPairs
 
 
-def adjusted_rand_index(truth: np.ndarray, predicted: np.ndarray) -> float:
-    """Adjusted Rand index (Hubert & Arabie) between two labelings of the same points.
-
-    1 for identical partitions (up to renaming), about 0 for random ones.
+def contingency_table(truth: np.ndarray, predicted: np.ndarray) -> np.ndarray:
+    """(T, P) int64 count of points per (true class, predicted class), classes in sorted order.
 
     Parameters
     ----------
-    truth, predicted : (n,) int
+    truth, predicted : (n,)
+        Two labelings of the same points (any sortable labels).
     """
     truth, predicted = np.asarray(truth), np.asarray(predicted)
     if truth.shape != predicted.shape or truth.ndim != 1:
@@ -28,9 +29,22 @@ def adjusted_rand_index(truth: np.ndarray, predicted: np.ndarray) -> float:
     _, predicted_index = np.unique(predicted, return_inverse=True)
     table = np.zeros((truth_index.max() + 1, predicted_index.max() + 1), dtype=np.int64)
     np.add.at(table, (truth_index, predicted_index), 1)
+    return table
+
+
+def adjusted_rand_index(truth: np.ndarray, predicted: np.ndarray) -> float:
+    """Adjusted Rand index (Hubert & Arabie) between two labelings of the same points.
+
+    1 for identical partitions (up to renaming), about 0 for random ones.
+
+    Parameters
+    ----------
+    truth, predicted : (n,) int
+    """
+    table = contingency_table(truth, predicted)
     pairs = comb(table, 2).sum()
     rows, columns = comb(table.sum(axis=1), 2).sum(), comb(table.sum(axis=0), 2).sum()
-    expected = rows * columns / comb(len(truth), 2)
+    expected = rows * columns / comb(table.sum(), 2)
     maximum = 0.5 * (rows + columns)
     if maximum == expected:
         return 1.0
@@ -89,6 +103,46 @@ def distance_statistics(
         "reconstruction_to_reference": _summary(np.asarray(forward) * scale),
         "reference_to_reconstruction": _summary(np.asarray(backward) * scale),
     }
+
+
+def global_exact_pairs(
+    points_p: np.ndarray, points_q: np.ndarray, count: int, seed: int = 0
+) -> PointPairs:
+    """The baseline: one exact transport between random subsamples of the whole clouds.
+
+    ``count`` points of each scan (all where it has fewer), drawn without
+    replacement by one generator seeded with ``seed`` (P first), in index
+    order; uniform masses; POT's exact ``ot.emd``. Every plan entry above
+    1e-12 is one pair, so a point may appear in several.
+
+    Parameters
+    ----------
+    points_p, points_q : (n, 3), (m, 3) float64
+    count : int
+        ≥ 1.
+    seed : int
+
+    Returns
+    -------
+    PointPairs
+        One match (0); no fading pairs.
+    """
+    if count < 1:
+        raise ValueError(f"count: expected ≥ 1, received {count}")
+    rng = np.random.default_rng(seed)
+    samples = []
+    for name, points in (("points_p", points_p), ("points_q", points_q)):
+        points = checked_points(points, name)
+        chosen = rng.choice(len(points), min(count, len(points)), replace=False)
+        samples.append(points[np.sort(chosen)])
+    x, y = samples
+    plan = ot.emd(
+        np.full(len(x), 1 / len(x)), np.full(len(y), 1 / len(y)), ot.dist(x, y), numItermax=10**8
+    )
+    rows, columns = np.nonzero(plan > 1e-12)
+    return PointPairs(
+        x[rows], y[columns], *(np.zeros(len(rows), np.int64),) * 3, np.zeros(len(rows), bool)
+    )
 
 
 def nearest_distances(points: np.ndarray, reference: np.ndarray) -> np.ndarray:
