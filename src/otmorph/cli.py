@@ -82,6 +82,7 @@ def _paint_ingest(arguments):
 
 
 def _paint_stats(arguments):
+    from otmorph.io.flake_textures import FLAKE_TEXTURE_NAMES
     from otmorph.stages.paints import compute_paint_statistics
 
     folder = Path(arguments.output_directory)
@@ -95,10 +96,7 @@ def _paint_stats(arguments):
         },
         "seed": arguments.seed,
         "threads": arguments.threads,
-        **{
-            f"output_{name}": folder / "textures" / f"{name}.exr"
-            for name in ("cdf", "inverse_cdf", "box_corners", "random")
-        },
+        **{f"output_{name}": folder / "textures" / f"{name}.exr" for name in FLAKE_TEXTURE_NAMES},
         "output_summary": folder / "stats.json",
         "output_picture": folder / "comparison.png",
         "output_clusters": folder / "clusters.npz",
@@ -138,17 +136,17 @@ def _paint_ramp(arguments):
 
 
 def _paint_realise(arguments):
+    from otmorph.io.flake_textures import FLAKE_TEXTURE_NAMES
     from otmorph.stages.mixes import realise_mix
 
-    mix, output = Path(arguments.mix), Path(arguments.output_directory)
+    output = Path(arguments.output_directory)
     return realise_mix, {
-        "material": mix / "material.npz",
-        "mix_summary": mix / "material.json",
+        **_mix_folder(Path(arguments.mix)),
         "weights": arguments.weights,
         "mode": arguments.mode,
         **{
             f"output_{name}": output / "textures" / f"{name}.exr"
-            for name in ("cdf", "inverse_cdf", "box_corners", "random", "color_table")
+            for name in (*FLAKE_TEXTURE_NAMES, "color_table")
         },
         "output_summary": output / "material.json",
     }
@@ -229,8 +227,7 @@ def _paint_render(arguments):
         mix = Path(arguments.mix)
         return render_mix, {
             "mix": mix.name,
-            "material": mix / "material.npz",
-            "mix_summary": mix / "material.json",
+            **_mix_folder(mix),
             "mode": arguments.mode,
             "output_picture": output / "spheres.png",
         }
@@ -248,8 +245,7 @@ def _paint_viewer(arguments):
         mix = Path(arguments.mix)
         return write_mix_viewer, {
             "mix": mix.name,
-            "material": mix / "material.npz",
-            "mix_summary": mix / "material.json",
+            **_mix_folder(mix),
             "mode": arguments.mode,
             "weights": [arguments.weights] if arguments.weights else None,
             "output_page": arguments.output,
@@ -260,14 +256,20 @@ def _paint_viewer(arguments):
     }
 
 
+def _mix_folder(mix: Path) -> dict:
+    """A mix's material and summary, from a folder laid out like results/mixes/<mix>."""
+    return {"material": mix / "material.npz", "mix_summary": mix / "material.json"}
+
+
 def _paint_folder(paint: Path) -> dict:
     """The inputs of one paint's stages, from a folder laid out like results/paints/<paint>."""
+    from otmorph.io.flake_textures import FLAKE_TEXTURE_NAMES
+
     return {
         "paint": paint.name,
         "statistics_summary": paint / "stats" / "stats.json",
         "textures": {
-            name: paint / "stats" / "textures" / f"{name}.exr"
-            for name in ("cdf", "inverse_cdf", "box_corners", "random")
+            name: paint / "stats" / "textures" / f"{name}.exr" for name in FLAKE_TEXTURE_NAMES
         },
         "paint_summary": paint / "ingest" / "paint.json",
         "ingest": paint / "ingest" / "flakes.npz",

@@ -13,6 +13,9 @@ import numpy as np
 from otmorph.io.images import write_exr
 from otmorph.paints.statistics import FlakeTextures
 
+# The bundle's files, <name>.exr each, in the order of write_flake_textures' outputs.
+FLAKE_TEXTURE_NAMES = ("cdf", "inverse_cdf", "box_corners", "random")
+
 
 def write_flake_textures(
     textures: FlakeTextures,
