@@ -29,7 +29,13 @@ from otmorph.plants.segment_transport import PREALIGNMENTS, SOLVERS, TransportSe
 from otmorph.plants.virtual import virtual_segments
 from otmorph.stages.ingest import ingest_sequence
 from otmorph.stages.plants import align_sequence
-from otmorph.transport import EXACT_SOLVERS, GUIDES, sparse_network_simplex, sparse_sinkhorn
+from otmorph.transport import (
+    EXACT_SOLVERS,
+    GUIDES,
+    priced_sinkhorn,
+    sparse_network_simplex,
+    sparse_sinkhorn,
+)
 from tests.conftest import ROOT
 
 # (schema key, library function, its keyword): the library's default must be the schema's.
@@ -62,6 +68,12 @@ LIBRARY_DEFAULTS = [
     ("plants.transport.coarse_clusters", sparse_sinkhorn, "coarse_clusters"),
     ("plants.transport.coarse_clusters", sparse_network_simplex, "coarse_clusters"),
     ("plants.transport.max_gap", sparse_network_simplex, "max_gap"),
+    ("plants.transport.k", priced_sinkhorn, "k"),
+    ("plants.transport.pricing_epsilon_factor", priced_sinkhorn, "epsilon_factor"),
+    ("plants.transport.tolerance", priced_sinkhorn, "tol"),
+    ("plants.transport.max_iterations", priced_sinkhorn, "max_iter"),
+    ("plants.transport.guide", priced_sinkhorn, "guide"),
+    ("plants.transport.coarse_clusters", priced_sinkhorn, "coarse_clusters"),
     ("plants.match.candidates", correspond, "candidates"),
     ("plants.match.growth_points", correspond, "growth_points"),
     ("plants.match.wasserstein_points", correspond, "wasserstein_points"),

@@ -26,7 +26,7 @@ def _problems(points_p):
     ]
 
 
-@pytest.mark.parametrize("solver", ["network_simplex", "sinkhorn"])
+@pytest.mark.parametrize("solver", ["network_simplex", "sinkhorn", "priced_sinkhorn"])
 def test_every_point_is_used_and_pairs_stay_in_their_match(rng, solver):
     points_p, points_q = _scans(rng)
     problems = _problems(points_p)
@@ -43,8 +43,12 @@ def test_every_point_is_used_and_pairs_stay_in_their_match(rng, solver):
         assert records[number]["pairs"] == mine.sum()
     np.testing.assert_array_equal(pairs.start, points_p[pairs.source_point])
     np.testing.assert_array_equal(pairs.end, points_q[pairs.target_point])
-    if solver == "sinkhorn":
+    if solver != "network_simplex":
         assert all(record["converged"] for record in records)
+    if solver == "priced_sinkhorn":
+        for record in records:
+            assert record["lower_bound"] <= record["upper_bound"]
+            assert 0 <= record["optimality_gap"] < 0.02
 
 
 def test_a_lost_segment_moves_point_by_point_to_its_virtual_target(rng):
@@ -63,7 +67,7 @@ def test_a_lost_segment_moves_point_by_point_to_its_virtual_target(rng):
     assert not pairs.fade[~lost].any()
 
 
-@pytest.mark.parametrize("solver", ["network_simplex", "sinkhorn"])
+@pytest.mark.parametrize("solver", ["network_simplex", "sinkhorn", "priced_sinkhorn"])
 def test_the_result_does_not_depend_on_the_thread_count(rng, solver):
     points_p, points_q = _scans(rng)
     # few iterations, so that Sinkhorn stops early and each record carries its message
@@ -78,6 +82,11 @@ def test_the_result_does_not_depend_on_the_thread_count(rng, solver):
     if solver == "sinkhorn":
         assert all(
             not r["converged"] and r["warning"].startswith("sparse Sinkhorn did not converge")
+            for r in records_one
+        )
+    if solver == "priced_sinkhorn":
+        assert all(
+            not r["converged"] and r["warning"].startswith("priced Sinkhorn stopped")
             for r in records_one
         )
 

@@ -6,7 +6,7 @@ import pytest
 from scipy.spatial.distance import cdist
 
 from otmorph.transport import knn_support, support_is_feasible
-from otmorph.transport._support import _morton_north_west_corner, morton_order
+from otmorph.transport._support import morton_north_west_corner, morton_order
 
 
 def _brute_neighbours(x, y, k):
@@ -42,9 +42,13 @@ def test_the_staircase_is_a_plan_and_makes_an_infeasible_support_feasible(rng):
     assert support_is_feasible(feasible, a, b) is True
     assert 0 < feasible.added_edges <= len(x) + len(y) - 1
     # the added edges alone carry a plan with both marginals (a north-west corner)
-    rows, columns = _morton_north_west_corner(x, y, a, b)
+    rows, columns, masses = morton_north_west_corner(x, y, a, b)
     plan = ot.emd(a, b, np.where(_mask(rows, columns, 40, 40), 0.0, 1.0))
     np.testing.assert_allclose(plan[~_mask(rows, columns, 40, 40)], 0.0, atol=1e-15)
+    # and its masses are that plan: every marginal met, nothing negative
+    assert masses.min() >= 0
+    np.testing.assert_allclose(np.bincount(rows, masses, 40), a, atol=1e-15)
+    np.testing.assert_allclose(np.bincount(columns, masses, 40), b, atol=1e-15)
 
 
 def _mask(rows, columns, n, m):

@@ -39,12 +39,13 @@ from otmorph.arrays import product_without_blas
 from otmorph.plants.interpolate import PointPairs
 from otmorph.transport import (
     GUIDES,
+    priced_sinkhorn,
     round_plan,
     sparse_network_simplex,
     sparse_sinkhorn,
 )
 
-SOLVERS = ("network_simplex", "sinkhorn")
+SOLVERS = ("network_simplex", "sinkhorn", "priced_sinkhorn")
 PREALIGNMENTS = ("gaussian", "none")
 # Covariances get this share of their mean variance on the diagonal, so that flat
 # leaves and thin stems (rank-deficient covariances) still have a map.
@@ -63,6 +64,7 @@ class TransportSettings:
     prealign: str = "gaussian"
     guide: str = "coarse"
     coarse_clusters: int = 1000
+    pricing_epsilon_factor: float = 0.01
     max_gap: float | None = None
 
     def __post_init__(self):
@@ -76,6 +78,10 @@ class TransportSettings:
             raise ValueError(f"guide: expected one of {GUIDES}, received {self.guide!r}")
         if self.coarse_clusters < 1:
             raise ValueError(f"coarse_clusters: expected ≥ 1, received {self.coarse_clusters}")
+        if not self.pricing_epsilon_factor > 0:
+            raise ValueError(
+                f"pricing_epsilon_factor: expected > 0, received {self.pricing_epsilon_factor}"
+            )
         if self.max_gap is not None and not self.max_gap >= 0:
             raise ValueError(f"max_gap: expected ≥ 0 or None, received {self.max_gap}")
 
@@ -199,6 +205,35 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
                 "above max_gap "
                 f"{settings.max_gap:.2%} after {result.diagnostics['rounds']} solves "
                 f"({len(x)} × {len(y)} points, {result.diagnostics['support_edges']} edges)"
+            )
+    elif settings.solver == "priced_sinkhorn":
+        result = priced_sinkhorn(
+            moved,
+            y,
+            k=settings.k,
+            epsilon_factor=settings.pricing_epsilon_factor,
+            tol=settings.tolerance,
+            max_iter=settings.max_iterations,
+            threads=threads,
+            guide=settings.guide,
+            coarse_clusters=settings.coarse_clusters,
+            # null: the solver's own target (2 %); it always prices
+            **({} if settings.max_gap is None else {"max_gap": settings.max_gap}),
+        )
+        record.update(result.diagnostics)
+        record.update(cost=result.cost, marginal_error=result.marginal_error)
+        gap, allowed = result.diagnostics["optimality_gap"], result.diagnostics["max_gap"]
+        if not result.diagnostics["converged"]:
+            record["warning"] = (
+                f"priced Sinkhorn stopped at marginal error {result.marginal_error:.3g} above "
+                f"tolerance {settings.tolerance:g} ({len(x)} × {len(y)} points, "
+                f"{result.iterations} iterations)"
+            )
+        elif gap > allowed:
+            record["warning"] = (
+                f"certified gap to the optimum {gap:.2%} is above max_gap {allowed:.2%} "
+                f"after {len(result.diagnostics['epsilon_levels'])} ε levels ({len(x)} × "
+                f"{len(y)} points, ε = {result.diagnostics['epsilon']:.3g})"
             )
     else:
         result = sparse_sinkhorn(

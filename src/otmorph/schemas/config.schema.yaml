@@ -226,9 +226,9 @@ properties:
           default: {}
           properties:
             solver:
-              description: network_simplex (exact OT on the kNN support; default, 40x faster here) or sinkhorn (entropic OT on the same support, the thesis' choice).
+              description: network_simplex (exact OT on the kNN support; default, 40x faster than sinkhorn here), sinkhorn (entropic OT on the same support, the thesis' choice) or priced_sinkhorn (sparse Sinkhorn whose support gains the pairs its potentials price below zero, with a certified gap to the optimum over all pairs; 1.9x faster than network_simplex on a 21k x 60k tomato4d segment, and certified where network_simplex's plan is not).
               type: string
-              enum: [network_simplex, sinkhorn]
+              enum: [network_simplex, sinkhorn, priced_sinkhorn]
               default: network_simplex
             k:
               description: Neighbours in each direction of the sparse kNN support.
@@ -241,12 +241,12 @@ properties:
               exclusiveMinimum: 0
               default: 0.1
             tolerance:
-              description: Sinkhorn; marginal L1 error to stop at.
+              description: Sinkhorn and priced_sinkhorn; marginal L1 error to stop at.
               type: number
               exclusiveMinimum: 0
               default: 0.001
             max_iterations:
-              description: Sinkhorn; iterations over all epsilon stages.
+              description: Sinkhorn; iterations over all epsilon stages (priced_sinkhorn, per pricing round).
               type: integer
               minimum: 1
               default: 50000
@@ -265,8 +265,13 @@ properties:
               type: integer
               minimum: 1
               default: 1000
+            pricing_epsilon_factor:
+              description: priced_sinkhorn; epsilon as this multiple of the median edge cost of the starting kNN support (smaller than sinkhorn's epsilon_factor, since the certified gap grows with epsilon).
+              type: number
+              exclusiveMinimum: 0
+              default: 0.01
             max_gap:
-              description: "Network simplex; while the certified gap (cost - lower bound on the optimum over all pairs) / cost of a problem exceeds this, the support gains the pairs its duals price below zero and the problem is solved again (at most 16 solves; the artifact records the gap and the solves), e.g. 0.02. null (default): one solve on the kNN support, its gap recorded. Pricing can cost several times the solve on real scans."
+              description: "Network simplex; while the certified gap (cost - lower bound on the optimum over all pairs) / cost of a problem exceeds this, the support gains the pairs its duals price below zero and the problem is solved again (at most 16 solves; the artifact records the gap and the solves), e.g. 0.02. null (default): one solve on the kNN support, its gap recorded. Pricing can cost several times the solve on real scans. priced_sinkhorn always prices and halves epsilon (at most 4 times) while the gap exceeds max_gap (0.02 when null); a problem still above it is logged as a warning."
               type: [number, "null"]
               minimum: 0
               default: null

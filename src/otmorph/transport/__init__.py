@@ -5,6 +5,7 @@ Public API::
     solve_exact(a, b, cost, solver="network_simplex")  -> ExactResult
     sparse_sinkhorn(x, y, a=None, b=None, k=15, ...)    -> SinkhornResult
     sparse_network_simplex(x, y, a=None, b=None, k=15)  -> SparseExactResult
+    priced_sinkhorn(x, y, a=None, b=None, k=15, ...)    -> PricedSinkhornResult (certified)
     knn_support(x, y, k=15, ...) / support_is_feasible  -> Support / bool
     guided_positions(x, y, a, b, clusters=1000)         -> (n, d) coarse-guided P
     squared_euclidean_lower_bound(x, y, a, b, g)        -> float (dual bound)
@@ -17,6 +18,7 @@ from otmorph.transport._cloud_problem import GUIDES, InfeasibleSupportError
 from otmorph.transport._coarse_guide import guided_positions
 from otmorph.transport._dual_bound import squared_euclidean_lower_bound
 from otmorph.transport._exact import EXACT_SOLVERS, ExactResult, solve_exact
+from otmorph.transport._priced_sinkhorn import PricedSinkhornResult, priced_sinkhorn
 from otmorph.transport._rounding import RoundedPairs, round_plan
 from otmorph.transport._sinkhorn import (
     SinkhornNotConvergedWarning,
@@ -32,6 +34,7 @@ __all__ = [
     "GUIDES",
     "ExactResult",
     "InfeasibleSupportError",
+    "PricedSinkhornResult",
     "RoundedPairs",
     "SinkhornNotConvergedWarning",
     "SinkhornResult",
@@ -40,6 +43,7 @@ __all__ = [
     "check_weights",
     "guided_positions",
     "knn_support",
+    "priced_sinkhorn",
     "round_plan",
     "solve_exact",
     "sparse_network_simplex",

@@ -37,6 +37,7 @@ from __future__ import annotations
 import itertools
 import warnings
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -170,81 +171,15 @@ def sparse_sinkhorn(
         epsilon = epsilon_factor * float(np.median(positive)) if len(positive) else 1.0
     if not epsilon > 0:
         raise ValueError(f"epsilon: expected > 0, received {epsilon}")
-    rows, columns = support.rows, support.columns
-    by_column = np.lexsort((rows, columns))
-    row_starts = np.searchsorted(rows, np.arange(n))
-    column_starts = np.searchsorted(columns[by_column], np.arange(m))
-    log_a, log_b = np.log(a), np.log(b)
-    f, g = np.zeros(n), np.zeros(m)
-    stages = _epsilon_stages(float(costs.max()), epsilon)
-    iterations, absorptions, stage_log = 0, 0, []
-    error = np.inf
     if threads < 1:
         raise ValueError(f"threads: expected ≥ 1, received {threads}")
-    # Below ~1M edges a product takes well under a millisecond and handing it to threads
-    # costs more than it saves (10k points, 200k edges: 5.9 s alone, 8.9 s on 2 threads).
-    threaded = threads > 1 and len(rows) >= PARALLEL_EDGES
-    pool = ThreadPoolExecutor(max_workers=threads) if threaded else None
-    kernel = _Kernel(costs, rows, columns, by_column, row_starts, column_starts, n, m, pool)
-    try:
-        for stage_epsilon in stages:
-            final = stage_epsilon == epsilon
-            stage_tol = tol if final else max(tol, 1e-2)
-            omega, history = 1.0, []
-            f, g = kernel.absorb(f, g, stage_epsilon, log_a, log_b)
-            absorptions += 1
-            u, v = np.ones(n), np.ones(m)
-            product_u, column_error = kernel.times(kernel.matrix, v), None
-            while iterations < max_iter:
-                if column_error is not None:
-                    # The error of the last iteration's (u, v), from the K v this iteration
-                    # needs anyway and the Kᵀ u of the last v update: no extra products.
-                    error = float(np.abs(u * product_u - a).sum() + column_error)
-                    column_error = None
-                    if error <= stage_tol:
-                        break
-                    history.append(error)
-                    omega = _relaxation(history, omega)
-                iterations += 1
-                u_next = _scaling_update(u, a, product_u, omega)
-                v_next = product_v = None
-                if u_next is not None:
-                    product_v = kernel.times(kernel.transpose, u_next)
-                    v_next = _scaling_update(v, b, product_v, omega)
-                if v_next is None or _too_large(u_next) or _too_large(v_next):
-                    # Scalings left the safe range (or K v has a zero): move them into the
-                    # potentials and restart from u = v = 1 with an exact log-domain update.
-                    if v_next is not None:
-                        u, v = u_next, v_next
-                    f, g = kernel.absorb(
-                        f + stage_epsilon * np.log(u),
-                        g + stage_epsilon * np.log(v),
-                        stage_epsilon,
-                        log_a,
-                        log_b,
-                    )
-                    absorptions += 1
-                    u, v = np.ones(n), np.ones(m)
-                    product_u = kernel.times(kernel.matrix, v)
-                    continue
-                u, v = u_next, v_next
-                if iterations % CHECK_EVERY == 0:
-                    column_error = float(np.abs(v * product_v - b).sum())
-                product_u = kernel.times(kernel.matrix, v)
-            f, g = f + stage_epsilon * np.log(u), g + stage_epsilon * np.log(v)
-            stage_log.append(
-                {
-                    "epsilon": stage_epsilon,
-                    "iterations_total": iterations,
-                    "marginal_error": error,
-                    "relaxation": omega,
-                }
-            )
-            if iterations >= max_iter:
-                break
-    finally:
-        if pool is not None:
-            pool.shutdown()
+    f, g = np.zeros(n), np.zeros(m)
+    stages = _epsilon_stages(float(costs.max()), epsilon)
+    with _Kernel.on_support(support, threads) as kernel:
+        run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter)
+    f, g, iterations, stage_log = run.f, run.g, run.iterations, run.stages
+    rows, columns = support.rows, support.columns
+    by_column, row_starts, column_starts = kernel.by_column, kernel.row_starts, kernel.column_starts
     # Stopped before the last ε stage, the potentials belong to the stage reached: the
     # plan is that stage's (at the target ε it would underflow and drop whole rows).
     reached = stage_log[-1]["epsilon"]
@@ -257,7 +192,7 @@ def sparse_sinkhorn(
         "knn_edges": support.knn_edges,
         "added_edges": support.added_edges,
         "stages": stage_log,
-        "absorptions": absorptions,
+        "absorptions": run.absorptions,
         "potential_range": [float(min(f.min(), g.min())), float(max(f.max(), g.max()))],
         "max_edge_cost": float(costs.max()),
         "epsilon_reached": float(reached),
@@ -282,6 +217,87 @@ def sparse_sinkhorn(
         float(epsilon),
         diagnostics,
     )
+
+
+@dataclass(frozen=True)
+class _StagesRun:
+    """Potentials and counts after :func:`_run_stages`."""
+
+    f: np.ndarray
+    g: np.ndarray
+    iterations: int
+    absorptions: int
+    stages: list
+    error: float
+
+
+def _run_stages(kernel, a, b, f, g, stages, tol, max_iter) -> _StagesRun:
+    """Scaling iterations from potentials (f, g) through the ε ``stages``, each warm-started.
+
+    The last stage runs to the marginal error ``tol``, the earlier ones to
+    max(tol, 1e-2); ``max_iter`` bounds the iterations of all stages together.
+    """
+    n, m = len(a), len(b)
+    log_a, log_b = np.log(a), np.log(b)
+    epsilon = stages[-1]
+    iterations, absorptions, stage_log = 0, 0, []
+    error = np.inf
+    for stage_epsilon in stages:
+        final = stage_epsilon == epsilon
+        stage_tol = tol if final else max(tol, 1e-2)
+        omega, history = 1.0, []
+        f, g = kernel.absorb(f, g, stage_epsilon, log_a, log_b)
+        absorptions += 1
+        u, v = np.ones(n), np.ones(m)
+        product_u, column_error = kernel.times(kernel.matrix, v), None
+        while iterations < max_iter:
+            if column_error is not None:
+                # The error of the last iteration's (u, v), from the K v this iteration
+                # needs anyway and the Kᵀ u of the last v update: no extra products.
+                error = float(np.abs(u * product_u - a).sum() + column_error)
+                column_error = None
+                if error <= stage_tol:
+                    break
+                history.append(error)
+                omega = _relaxation(history, omega)
+            iterations += 1
+            u_next = _scaling_update(u, a, product_u, omega)
+            v_next = product_v = None
+            if u_next is not None:
+                product_v = kernel.times(kernel.transpose, u_next)
+                v_next = _scaling_update(v, b, product_v, omega)
+            if v_next is None or _too_large(u_next) or _too_large(v_next):
+                # Scalings left the safe range (or K v has a zero): move them into the
+                # potentials and restart from u = v = 1 with an exact log-domain update.
+                if v_next is not None:
+                    u, v = u_next, v_next
+                f, g = kernel.absorb(
+                    f + stage_epsilon * np.log(u),
+                    g + stage_epsilon * np.log(v),
+                    stage_epsilon,
+                    log_a,
+                    log_b,
+                )
+                absorptions += 1
+                u, v = np.ones(n), np.ones(m)
+                product_u = kernel.times(kernel.matrix, v)
+                continue
+            u, v = u_next, v_next
+            if iterations % CHECK_EVERY == 0:
+                column_error = float(np.abs(v * product_v - b).sum())
+            product_u = kernel.times(kernel.matrix, v)
+        f, g = f + stage_epsilon * np.log(u), g + stage_epsilon * np.log(v)
+        stage_log.append(
+            {
+                "epsilon": stage_epsilon,
+                "iterations_total": iterations,
+                "marginal_error": error,
+                "relaxation": omega,
+            }
+        )
+        if iterations >= max_iter:
+            break
+    return _StagesRun(f, g, iterations, absorptions, stage_log, error)
 
 
 class _Kernel:
@@ -311,6 +327,28 @@ class _Kernel:
         self.transpose = _row_blocks(
             self.rows_by_column.astype(index), np.append(column_starts, len(rows)), n, threads
         )
+
+    @classmethod
+    @contextmanager
+    def on_support(cls, support: Support, threads: int):
+        """The kernel of ``support``'s edges, its thread pool shut on leaving."""
+        n, m = support.shape
+        rows, columns = support.rows, support.columns
+        by_column = np.lexsort((rows, columns))
+        row_starts = np.searchsorted(rows, np.arange(n))
+        column_starts = np.searchsorted(columns[by_column], np.arange(m))
+        # Below ~1M edges a product takes well under a millisecond and handing it to
+        # threads costs more than it saves (10k points, 200k edges: 5.9 s alone, 8.9 s on
+        # 2 threads).
+        threaded = threads > 1 and len(rows) >= PARALLEL_EDGES
+        pool = ThreadPoolExecutor(max_workers=threads) if threaded else None
+        try:
+            yield cls(
+                support.costs, rows, columns, by_column, row_starts, column_starts, n, m, pool
+            )
+        finally:
+            if pool is not None:
+                pool.shutdown()
 
     def times(self, blocks, vector) -> np.ndarray:
         """The product of a row-blocked matrix with ``vector``."""

@@ -100,7 +100,7 @@ def knn_support(
     if make_feasible:
         a = np.full(n, 1.0 / n) if a is None else a
         b = np.full(m, 1.0 / m) if b is None else b
-        extra_rows, extra_columns = _morton_north_west_corner(guide, y, a, b)
+        extra_rows, extra_columns, _ = morton_north_west_corner(guide, y, a, b)
         all_keys = _sorted_unique(np.concatenate([keys, extra_rows * m + extra_columns]))
         added = len(all_keys) - knn_edges
         keys = all_keys
@@ -125,8 +125,16 @@ def morton_order(points: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.nd
     return np.argsort(code, kind="stable")
 
 
-def _morton_north_west_corner(x, y, a, b):
-    """Edges of the north-west-corner plan between P and Q sorted on one Z-order curve."""
+def morton_north_west_corner(x, y, a, b):
+    """The north-west-corner plan between P and Q sorted on one Z-order curve.
+
+    Returns
+    -------
+    rows, columns : (e,) int64
+        Its edges, e ≤ n + m − 1.
+    masses : (e,) float64
+        Their masses, in units of a's total (Σ = Σ a; b is scaled to it).
+    """
     both = np.concatenate([x, y])
     low, high = both.min(axis=0), both.max(axis=0)
     order_p, order_q = morton_order(x, low, high), morton_order(y, low, high)
@@ -137,7 +145,8 @@ def _morton_north_west_corner(x, y, a, b):
     positions = np.concatenate([[0.0], breaks])
     i = np.minimum(np.searchsorted(cumulative_p, positions, side="right"), len(x) - 1)
     j = np.minimum(np.searchsorted(cumulative_q, positions, side="right"), len(y) - 1)
-    return order_p[i].astype(np.int64), order_q[j].astype(np.int64)
+    masses = np.diff(np.append(positions, 1.0)) * a.sum()
+    return order_p[i].astype(np.int64), order_q[j].astype(np.int64), masses
 
 
 def _sorted_unique(values: np.ndarray) -> np.ndarray:

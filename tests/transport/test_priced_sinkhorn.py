@@ -1,0 +1,120 @@
+"""Priced sparse Sinkhorn: its certificate brackets POT's exact optimum, its plan is usable."""
+
+import numpy as np
+import ot
+import pytest
+
+from otmorph.transport import _sinkhorn as sinkhorn_module
+from otmorph.transport import priced_sinkhorn, round_plan
+from otmorph.transport._priced_sinkhorn import feasible_plan_cost
+from otmorph.transport._support import knn_support
+
+
+def _grown_stem(rng, n, m):
+    """A stem of n points against the same stem grown to twice its length (m points)."""
+    x = np.column_stack([rng.normal(0, 0.02, (n, 2)), rng.uniform(0, 1, n)])
+    y = np.column_stack([rng.normal(0, 0.02, (m, 2)), rng.uniform(0, 2, m)])
+    return x, y
+
+
+def _turned_leaf(rng, n, m):
+    """A blade against the same blade turned by 0.4 rad, widened and resampled."""
+    u, v = rng.uniform(-1, 1, n), rng.uniform(0, 1, n)
+    x = np.column_stack([0.3 * u * np.sin(np.pi * v), v, 0.05 * v**2])
+    u, v = rng.uniform(-1, 1, m), rng.uniform(0, 1, m)
+    y = np.column_stack([0.4 * u * np.sin(np.pi * v), v, 0.05 * v**2])
+    turn = np.array([[np.cos(0.4), -np.sin(0.4), 0], [np.sin(0.4), np.cos(0.4), 0], [0, 0, 1]])
+    return x, y @ turn.T
+
+
+CASES = {"grown stem": _grown_stem, "turned leaf": _turned_leaf}
+
+
+@pytest.mark.parametrize(
+    ("case", "guide"),
+    [("grown stem", "coarse"), ("turned leaf", "coarse"), ("turned leaf", "none")],
+)
+def test_the_certificate_brackets_the_exact_optimum(rng, case, guide):
+    x, y = CASES[case](rng, 700, 900)
+    a, b = np.full(700, 1 / 700), np.full(900, 1 / 900)
+    optimum = ot.emd2(a, b, ot.dist(x, y), numItermax=10**7)
+    result = priced_sinkhorn(x, y, guide=guide, coarse_clusters=200)
+    diagnostics = result.diagnostics
+    lower, upper = diagnostics["lower_bound"], diagnostics["upper_bound"]
+    # the bound never exceeds the optimum, the feasible plan never costs less
+    assert lower <= optimum * (1 + 1e-9)
+    assert optimum <= upper * (1 + 1e-9)
+    assert diagnostics["optimality_gap"] == pytest.approx((upper - lower) / upper)
+    assert diagnostics["optimality_gap"] < 0.02
+    # the plan handed on (marginals met to 1e-3) costs what the certificate allows
+    assert result.cost == pytest.approx(optimum, rel=0.02)
+    assert diagnostics["converged"] and result.marginal_error <= 1e-3
+    plan = result.plan.toarray()
+    assert (plan >= 0).all()
+    assert np.abs(plan.sum(axis=1) - a).sum() + np.abs(plan.sum(axis=0) - b).sum() <= 1e-3
+    # every point keeps a partner in the rounded pairs
+    pairs = round_plan(result.plan)
+    assert set(pairs.source) == set(range(700)) and set(pairs.target) == set(range(900))
+
+
+def test_pricing_adds_the_pairs_the_raw_support_lacks(rng):
+    """The raw kNN support of a turned leaf costs 1.4x the optimum; pricing finds the pairs."""
+    x, y = _turned_leaf(rng, 700, 900)
+    optimum = ot.emd2(np.full(700, 1 / 700), np.full(900, 1 / 900), ot.dist(x, y))
+    priced = priced_sinkhorn(x, y, guide="none")
+    unpriced = priced_sinkhorn(x, y, guide="none", max_rounds=0)
+    assert unpriced.diagnostics["priced_edges"] == 0
+    assert unpriced.diagnostics["refinement"] == "not refined"
+    assert priced.diagnostics["priced_edges"] > 0 and priced.diagnostics["rounds"] > 2
+    assert priced.diagnostics["refinement"] in ("no pair prices below zero", "settled")
+    assert priced.cost < 1.02 * optimum < 1.2 * optimum < unpriced.cost
+    # and each certificate says so
+    assert (
+        priced.diagnostics["optimality_gap"] < 0.02 < 0.2 < unpriced.diagnostics["optimality_gap"]
+    )
+    stopped = priced_sinkhorn(x, y, guide="none", max_rounds=1, max_gap=1.0)
+    assert stopped.diagnostics["refinement"] == "stopped at max_rounds"
+    assert stopped.diagnostics["rounds"] == 2  # one priced run, then the run to tol
+    # a gap the starting ε cannot certify makes it halve ε, warm, and say so
+    levels = priced.diagnostics["epsilon_levels"]
+    assert all(
+        later["epsilon"] == earlier["epsilon"] / 2
+        for earlier, later in zip(levels, levels[1:], strict=False)
+    )
+    last = levels[-1]
+    assert (last["upper_bound"], last["lower_bound"]) == (
+        priced.diagnostics["upper_bound"],
+        priced.diagnostics["lower_bound"],
+    )
+
+
+def test_the_feasible_plan_cost_is_the_cost_of_a_plan_that_meets_its_marginals(rng):
+    x, y = rng.normal(size=(60, 3)), rng.normal(size=(80, 3))
+    a, b = np.full(60, 1 / 60), np.full(80, 1 / 80)
+    support = knn_support(x, y, k=80)  # every pair
+    exact = ot.emd(a, b, ot.dist(x, y))
+    values = exact[support.rows, support.columns]
+    # a plan meeting its marginals costs what it costs
+    assert feasible_plan_cost(x, y, a, b, support, values) == pytest.approx(
+        float(np.sum(exact * ot.dist(x, y))), rel=1e-12
+    )
+    # a perturbed plan is repaired to a feasible one, never cheaper than the optimum
+    perturbed = values * rng.uniform(0.5, 1.5, len(values))
+    assert feasible_plan_cost(x, y, a, b, support, perturbed) >= ot.emd2(a, b, ot.dist(x, y))
+
+
+def test_the_result_does_not_depend_on_the_thread_count(rng, monkeypatch):
+    monkeypatch.setattr(sinkhorn_module, "PARALLEL_EDGES", 0)  # thread even this small problem
+    x, y = _turned_leaf(rng, 500, 600)
+    one = priced_sinkhorn(x, y, threads=1)
+    three = priced_sinkhorn(x, y, threads=3)
+    assert one.plan.data.tobytes() == three.plan.data.tobytes()
+    assert one.diagnostics == three.diagnostics
+
+
+def test_bad_settings_are_refused_by_name(rng):
+    x, y = _grown_stem(rng, 30, 40)
+    with pytest.raises(ValueError, match="pricing_tol"):
+        priced_sinkhorn(x, y, pricing_tol=0)
+    with pytest.raises(ValueError, match="max_rounds"):
+        priced_sinkhorn(x, y, max_rounds=-1)
