@@ -476,8 +476,10 @@ for match in matches:
                                      target))
 """
 _PAIR_TRANSPORT = """
-pairs, records = transport_matches(clouds[0], clouds[1], problems,
-                                   TransportSettings(max_gap=globals().get("MAX_GAP")), 2)
+settings = TransportSettings(max_gap=globals().get("MAX_GAP"),
+                             solver=globals().get("SOLVER", "network_simplex"))
+pairs, records = transport_matches(clouds[0], clouds[1], problems, settings, 2)
+upper = sum(r.get("upper_bound", r.get("cost", 0)) for r in records)  # a feasible plan's cost
 FIGURES = {"points": [len(c) for c in clouds], "problems": len(problems), "pairs": len(pairs),
            "segment s": f"{segment_s:.1f}", "match s": f"{match_s - segment_s:.1f}",
            "ot s": f"{time.perf_counter() - problems_started - match_s:.1f}",
@@ -486,6 +488,7 @@ FIGURES = {"points": [len(c) for c in clouds], "problems": len(problems), "pairs
            "widest gap to the optimum": f"{max(r.get('optimality_gap') or 0 for r in records):.2%}",
            "summed cost": f"{sum(r.get('cost', 0) for r in records):.4f}",
            "summed lower bound": f"{sum(r.get('lower_bound') or 0 for r in records):.4f}",
+           "summed upper bound": f"{upper:.4f}",
            "solves": sum(r.get("rounds", 1) for r in records if "cost" in r)}
 """
 # The pool's schedule on the large pair's problems: largest first (what transport_matches
@@ -538,6 +541,13 @@ CASES["large pair 77k → 326k: segment + match + ot (network simplex, 2 threads
 )
 CASES["  the same, every problem priced to a certified gap ≤ 2 % (max_gap 0.02)"] = (
     "PRESET = 'large'\nMAX_GAP = 0.02\n"
+    + _PAIR_SCANS
+    + "# timed\n"
+    + _PAIR_PROBLEMS
+    + _PAIR_TRANSPORT
+)
+CASES["  the same with solver priced_sinkhorn (certified, max_gap 0.02)"] = (
+    "PRESET = 'large'\nSOLVER = 'priced_sinkhorn'\n"
     + _PAIR_SCANS
     + "# timed\n"
     + _PAIR_PROBLEMS

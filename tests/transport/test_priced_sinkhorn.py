@@ -1,5 +1,7 @@
 """Priced sparse Sinkhorn: its certificate brackets POT's exact optimum, its plan is usable."""
 
+import itertools
+
 import numpy as np
 import ot
 import pytest
@@ -79,7 +81,7 @@ def test_pricing_adds_the_pairs_the_raw_support_lacks(rng):
     levels = priced.diagnostics["epsilon_levels"]
     assert all(
         later["epsilon"] == earlier["epsilon"] / 2
-        for earlier, later in zip(levels, levels[1:], strict=False)
+        for earlier, later in itertools.pairwise(levels)
     )
     last = levels[-1]
     assert (last["upper_bound"], last["lower_bound"]) == (

@@ -64,7 +64,7 @@ class TransportSettings:
     prealign: str = "gaussian"
     guide: str = "coarse"
     coarse_clusters: int = 1000
-    pricing_epsilon_factor: float = 0.01
+    pricing_epsilon_factor: float = 0.04
     max_gap: float | None = None
 
     def __post_init__(self):

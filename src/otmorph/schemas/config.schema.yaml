@@ -266,10 +266,10 @@ properties:
               minimum: 1
               default: 1000
             pricing_epsilon_factor:
-              description: priced_sinkhorn; epsilon as this multiple of the median edge cost of the starting kNN support (smaller than sinkhorn's epsilon_factor, since the certified gap grows with epsilon).
+              description: priced_sinkhorn; the starting epsilon as this multiple of the median edge cost of the starting kNN support. Epsilon is then halved while the certified gap exceeds max_gap, so this sets the speed more than the result (tomato4d 25k x 103k segment, 2 cores, 0.04 / 0.01; 81 / 153 s, both certified within 2 %).
               type: number
               exclusiveMinimum: 0
-              default: 0.01
+              default: 0.04
             max_gap:
               description: "Network simplex; while the certified gap (cost - lower bound on the optimum over all pairs) / cost of a problem exceeds this, the support gains the pairs its duals price below zero and the problem is solved again (at most 16 solves; the artifact records the gap and the solves), e.g. 0.02. null (default): one solve on the kNN support, its gap recorded. Pricing can cost several times the solve on real scans. priced_sinkhorn always prices and halves epsilon (at most 4 times) while the gap exceeds max_gap (0.02 when null); a problem still above it is logged as a warning."
               type: [number, "null"]

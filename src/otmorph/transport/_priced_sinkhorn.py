@@ -16,7 +16,7 @@ So this route (Schmitzer's shielding with an entropic solver):
 3. pricing: the pairs whose reduced cost C_ij − f_i − g_j the potentials
    price below zero are added (:func:`violated_edges`, a lifted k-NN query
    from each side) and Sinkhorn goes on from the same potentials; repeated
-   until no pair prices below zero, a round adds at most 0.1 % of the
+   until no pair prices below zero, a round adds at most 1 % of the
    support's edges (``settled``), or after ``max_rounds`` rounds;
 4. a last run to the marginal error ``tol``;
 5. the certificate (below); while its gap exceeds ``max_gap`` the entropic
@@ -56,7 +56,7 @@ from otmorph.transport._support import Support, morton_north_west_corner
 MAX_PRICING_ROUNDS = 16
 PRICED_PER_POINT = 2  # least reduced-cost pairs tried from every point, each side
 # pricing stops when a round adds no more than this share of the support's edges
-SETTLED_SHARE = 1e-3
+SETTLED_SHARE = 1e-2
 MAX_HALVINGS = 4  # ε is halved at most this often while the certified gap exceeds max_gap
 
 
@@ -94,7 +94,7 @@ def priced_sinkhorn(
     a: np.ndarray | None = None,
     b: np.ndarray | None = None,
     k: int = 15,
-    epsilon_factor: float = 0.01,
+    epsilon_factor: float = 0.04,
     tol: float = 1e-3,
     pricing_tol: float = 1e-2,
     max_gap: float = 0.02,
@@ -117,8 +117,8 @@ def priced_sinkhorn(
     k : int
         Neighbours in each direction of the starting support.
     epsilon_factor : float
-        ε as this multiple of the median edge cost of the starting support
-        (squared length units). The certified gap grows with it.
+        The starting ε as this multiple of the median edge cost of the starting
+        support (squared length units); halved while the gap exceeds ``max_gap``.
     tol : float
         Marginal L1 error of the returned plan.
     pricing_tol : float
@@ -185,7 +185,8 @@ def priced_sinkhorn(
             if len(grown.rows) == len(support.rows):
                 refinement = "no pair prices below zero"
             elif len(grown.rows) - len(support.rows) <= SETTLED_SHARE * len(support.rows):
-                # the last rounds add a handful of pairs each and move the bounds by < 0.1 %
+                # the last rounds add few pairs and cost a pricing query each (4 s at 128k
+            # points); 1 % rather than 0.1 % took a 25k × 103k tomato segment 114 → 81 s
                 refinement = "settled"
             support = grown
         values = np.exp((f[support.rows] + g[support.columns] - support.costs) / epsilon)
