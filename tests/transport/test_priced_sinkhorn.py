@@ -80,8 +80,7 @@ def test_pricing_adds_the_pairs_the_raw_support_lacks(rng):
     # a gap the starting ε cannot certify makes it halve ε, warm, and say so
     levels = priced.diagnostics["epsilon_levels"]
     assert all(
-        later["epsilon"] == earlier["epsilon"] / 2
-        for earlier, later in itertools.pairwise(levels)
+        later["epsilon"] == earlier["epsilon"] / 2 for earlier, later in itertools.pairwise(levels)
     )
     last = levels[-1]
     assert (last["upper_bound"], last["lower_bound"]) == (

@@ -186,7 +186,7 @@ def priced_sinkhorn(
                 refinement = "no pair prices below zero"
             elif len(grown.rows) - len(support.rows) <= SETTLED_SHARE * len(support.rows):
                 # the last rounds add few pairs and cost a pricing query each (4 s at 128k
-            # points); 1 % rather than 0.1 % took a 25k × 103k tomato segment 114 → 81 s
+                # points); 1 % rather than 0.1 % took a 25k × 103k tomato segment 114 → 81 s
                 refinement = "settled"
             support = grown
         values = np.exp((f[support.rows] + g[support.columns] - support.costs) / epsilon)
