@@ -188,15 +188,14 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
     x, y = points_p[source], points_q[target]
     record = {"match": number, "sizes": [len(source), len(target)], "solver": settings.solver}
     moved = gaussian_prealignment(x, y) if settings.prealign == "gaussian" else x
+    # the starting support, the same for every solver
+    support = {
+        "k": settings.k,
+        "guide": settings.guide,
+        "coarse_clusters": settings.coarse_clusters,
+    }
     if settings.solver == "network_simplex":
-        result = sparse_network_simplex(
-            moved,
-            y,
-            k=settings.k,
-            guide=settings.guide,
-            coarse_clusters=settings.coarse_clusters,
-            max_gap=settings.max_gap,
-        )
+        result = sparse_network_simplex(moved, y, max_gap=settings.max_gap, **support)
         record.update(result.diagnostics)
         record.update(cost=result.cost, marginal_error=result.marginal_error)
         if result.diagnostics["refinement"] == "stopped at max_rounds":
@@ -210,13 +209,11 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
         result = priced_sinkhorn(
             moved,
             y,
-            k=settings.k,
             epsilon_factor=settings.pricing_epsilon_factor,
             tol=settings.tolerance,
             max_iter=settings.max_iterations,
             threads=threads,
-            guide=settings.guide,
-            coarse_clusters=settings.coarse_clusters,
+            **support,
             # null: the solver's own target (2 %); it always prices
             **({} if settings.max_gap is None else {"max_gap": settings.max_gap}),
         )
@@ -239,14 +236,12 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
         result = sparse_sinkhorn(
             moved,
             y,
-            k=settings.k,
             epsilon_factor=settings.epsilon_factor,
             tol=settings.tolerance,
             max_iter=settings.max_iterations,
             threads=threads,
             warn=False,  # problems run on threads; the stage logs the message
-            guide=settings.guide,
-            coarse_clusters=settings.coarse_clusters,
+            **support,
         )
         record.update(
             cost=result.cost,
