@@ -226,7 +226,7 @@ properties:
           default: {}
           properties:
             solver:
-              description: network_simplex (exact OT on the kNN support; default, 40x faster than sinkhorn here), sinkhorn (entropic OT on the same support, the thesis' choice) or priced_sinkhorn (sparse Sinkhorn whose support gains the pairs its potentials price below zero, with a certified gap to the optimum over all pairs; 1.9x faster than network_simplex on a 21k x 60k tomato4d segment, and certified where network_simplex's plan is not).
+              description: network_simplex (exact OT on the kNN support; default, 40x faster than sinkhorn here), sinkhorn (entropic OT on the same support, the thesis' choice) or priced_sinkhorn (sparse Sinkhorn whose support gains the pairs its potentials price below zero, with a certified gap to the optimum over all pairs; on tomato4d's large segments 1.2-1.8x faster than network_simplex and certified within 2 %, on the synthetic large pair 1.8x slower).
               type: string
               enum: [network_simplex, sinkhorn, priced_sinkhorn]
               default: network_simplex

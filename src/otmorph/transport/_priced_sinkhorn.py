@@ -32,8 +32,12 @@ sending the remaining mass along the Z-order north-west corner of the
 deficits. The optimum lies in [lower_bound, upper_bound]; the gap is
 (upper − lower) / upper.
 
-Measured on that tomato segment (2 cores): certified within 1.4 % in 47 s,
-where the network simplex priced to 1.3 % took 385 s. The plan handed on is
+Measured (2 cores, ``benchmarks/transport_solvers.py``): on that tomato
+segment certified within 1.37 % in 38 s, where one network-simplex solve
+takes 70 s and certifies 4.9 %; on a 24,949 × 103,167 one 1.96 % in 87 s
+against 103 s and 41.6 %. It is not faster everywhere: on the synthetic
+``large`` pair's 88,324-point stem problem it takes 170 s against 92 s, and
+stops at 5.6 % after four halvings of ε. Hence opt-in. The plan handed on is
 the Sinkhorn plan itself (marginal error ≤ ``tol``): its row and column
 maxima are what :func:`round_plan` needs, and they are stable from 1e-3.
 
