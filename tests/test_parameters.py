@@ -219,3 +219,10 @@ def test_the_config_example_shows_every_parameter_at_its_default():
             continue  # shown in the comment beside the shorthand
         assert declared.key in shown, declared.key
         assert shown[declared.key] == declared.default, declared.key
+
+
+def test_the_cli_transport_options_are_every_transport_setting():
+    from otmorph.cli import TRANSPORT_SETTINGS
+
+    fields = {field.name for field in dataclasses.fields(TransportSettings)}
+    assert set(TRANSPORT_SETTINGS) == fields
