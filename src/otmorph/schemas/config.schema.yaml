@@ -246,7 +246,7 @@ properties:
               exclusiveMinimum: 0
               default: 0.001
             max_iterations:
-              description: Sinkhorn; iterations over all epsilon stages (priced_sinkhorn, per pricing round).
+              description: Sinkhorn and priced_sinkhorn; iterations over all epsilon stages (priced_sinkhorn, per Sinkhorn run).
               type: integer
               minimum: 1
               default: 50000
@@ -271,7 +271,7 @@ properties:
               exclusiveMinimum: 0
               default: 0.04
             max_gap:
-              description: "Network simplex; while the certified gap (cost - lower bound on the optimum over all pairs) / cost of a problem exceeds this, the support gains the pairs its duals price below zero and the problem is solved again (at most 16 solves; the artifact records the gap and the solves), e.g. 0.02. null (default): one solve on the kNN support, its gap recorded. Pricing can cost several times the solve on real scans. priced_sinkhorn always prices and halves epsilon (at most 4 times) while the gap exceeds max_gap (0.02 when null); a problem still above it is logged as a warning."
+              description: "Network simplex and priced_sinkhorn; network simplex: while the certified gap (cost - lower bound on the optimum over all pairs) / cost of a problem exceeds this, the support gains the pairs its duals price below zero and the problem is solved again (at most 16 solves; the artifact records the gap and the solves), e.g. 0.02. null (default): one solve on the kNN support, its gap recorded. Pricing can cost several times the solve on real scans. priced_sinkhorn always prices and halves epsilon (at most 4 times) while the gap exceeds max_gap (0.02 when null); a problem still above it is logged as a warning."
               type: [number, "null"]
               minimum: 0
               default: null
