@@ -1,9 +1,20 @@
 """Golden checksums of every stage artifact of the default (synthetic ``ci``) run.
 
 ``python -m tests.goldens --update`` (or ``make goldens``) runs the workflow
-in a temporary folder and rewrites ``tests/goldens/ci.sha256``; review the
+in a temporary folder and rewrites this machine's golden file; review the
 diff before committing it. ``tests/workflow/test_default_run.py`` runs the same
 workflow and compares every artifact with them.
+
+One golden file per floating-point behaviour. numpy picks its transcendental
+kernels (exp, log, sin …) by the CPU's instruction sets at run time, and
+OpenBLAS its matrix kernels, so the same code, versions and seeds write other
+last bits on other CPUs: every artifact down to the synthetic scans' truth
+differed between the AVX-512 machines the first goldens were recorded on and
+an AVX2-only AMD EPYC. A run is deterministic on one kind of machine, and
+that is what the goldens check. :func:`machine_fingerprint` hashes the
+results of those kernels on fixed inputs; ``ci.<fingerprint>.sha256`` holds
+the goldens of the machines that share it, and ``ci.sha256`` (recorded before
+fingerprints existed) serves every other machine.
 """
 
 from __future__ import annotations
@@ -18,7 +29,8 @@ from pathlib import Path
 from otmorph.io.artifacts import sha256_file
 
 ROOT = Path(__file__).resolve().parents[1]
-GOLDEN_FILE = ROOT / "tests" / "goldens" / "ci.sha256"
+GOLDEN_DIRECTORY = ROOT / "tests" / "goldens"
+UNFINGERPRINTED_GOLDEN_FILE = GOLDEN_DIRECTORY / "ci.sha256"
 # Logs hold timings and Snakemake's bookkeeping is its own; everything else is an artifact.
 EXCLUDED_TOP_FOLDERS = ("results/logs",)
 # Offscreen renders (GL rasterisation may differ between Mesa builds) are checked by
@@ -80,18 +92,64 @@ def artifact_checksums(directory: Path) -> dict[str, str]:
     return checksums
 
 
+def machine_fingerprint() -> str:
+    """12 hex digits that differ where numpy's or OpenBLAS's kernels round differently.
+
+    The kernels the artifacts go through, on fixed inputs: numpy's SIMD-dispatched
+    transcendental functions in float64 and float32, a pairwise sum, a small
+    matrix product (OpenBLAS, below its threading threshold, so thread counts do
+    not matter) and a symmetric eigendecomposition (LAPACK).
+    """
+    import hashlib
+
+    import numpy as np
+
+    values = np.linspace(-40.0, 40.0, 4099)
+    positive = np.linspace(1e-3, 1e3, 4099)
+    results = []
+    for dtype in (np.float64, np.float32):
+        x, p = values.astype(dtype), positive.astype(dtype)
+        results += [np.sin(x), np.cos(x), np.tanh(x / 10), np.exp(x / 4), np.expm1(x / 40)]
+        results += [np.log(p), np.log1p(p), np.sqrt(p), np.power(p, dtype(0.7))]
+        results += [np.arctan2(x, x[::-1]), np.sum(x**2, keepdims=True)]
+    square = np.sin(np.arange(64 * 64, dtype=np.float64)).reshape(64, 64)
+    results += [square @ square, np.linalg.eigh(square + square.T)[0]]
+    digest = hashlib.sha256()
+    for result in results:
+        digest.update(np.ascontiguousarray(result).tobytes())
+    return digest.hexdigest()[:12]
+
+
+def golden_file(fingerprint: str | None = None) -> Path:
+    """This machine's golden file: its fingerprint's if recorded, else the unfingerprinted one."""
+    fingerprinted = GOLDEN_DIRECTORY / f"ci.{fingerprint or machine_fingerprint()}.sha256"
+    return fingerprinted if fingerprinted.exists() else UNFINGERPRINTED_GOLDEN_FILE
+
+
 def read_goldens() -> dict[str, str]:
+    """Artifact path → sha256 from this machine's golden file (see :func:`golden_file`)."""
     goldens = {}
-    for line in GOLDEN_FILE.read_text(encoding="utf-8").splitlines():
+    for line in golden_file().read_text(encoding="utf-8").splitlines():
+        if line.startswith("#"):
+            continue
         digest, relative = line.split(maxsplit=1)
         goldens[relative] = digest
     return goldens
 
 
-def write_goldens(checksums: dict[str, str]) -> None:
-    lines = [f"{digest}  {relative}" for relative, digest in sorted(checksums.items())]
-    GOLDEN_FILE.parent.mkdir(parents=True, exist_ok=True)
-    GOLDEN_FILE.write_text("\n".join(lines) + "\n", encoding="utf-8")
+def write_goldens(checksums: dict[str, str]) -> Path:
+    """Write ``checksums`` to ``ci.<this machine's fingerprint>.sha256``; returns its path."""
+    import numpy as np
+
+    fingerprint = machine_fingerprint()
+    path = GOLDEN_DIRECTORY / f"ci.{fingerprint}.sha256"
+    features = np._core._multiarray_umath.__cpu_features__
+    found = " ".join(name for name in ("X86_V2", "X86_V3", "X86_V4") if features.get(name))
+    header = f"# machine fingerprint {fingerprint}: numpy {np.__version__}, SIMD {found or '-'}"
+    lines = [header] + [f"{digest}  {relative}" for relative, digest in sorted(checksums.items())]
+    GOLDEN_DIRECTORY.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
 
 
 def main() -> None:
@@ -102,8 +160,8 @@ def main() -> None:
         run_default_workflow(Path(folder))
         checksums = artifact_checksums(Path(folder))
     if arguments.update:
-        write_goldens(checksums)
-        print(f"wrote {len(checksums)} checksums to {GOLDEN_FILE.relative_to(ROOT)}")
+        path = write_goldens(checksums)
+        print(f"wrote {len(checksums)} checksums to {path.relative_to(ROOT)}")
         return
     goldens = read_goldens()
     differing = sorted(
