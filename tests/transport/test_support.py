@@ -6,7 +6,7 @@ import pytest
 from scipy.spatial.distance import cdist
 
 from otmorph.transport import knn_support, support_is_feasible
-from otmorph.transport._support import morton_north_west_corner, morton_order
+from otmorph.transport._support import morton_north_west_corner, morton_order, with_pairs
 
 
 def _brute_neighbours(x, y, k):
@@ -86,3 +86,23 @@ def test_morton_order_is_a_permutation_that_keeps_near_points_near(rng):
     steps = np.linalg.norm(np.diff(points[order], axis=0), axis=1)
     shuffled = np.linalg.norm(np.diff(points, axis=0), axis=1)
     assert np.median(steps) < 0.5 * np.median(shuffled)
+
+
+def test_pairs_join_the_support_once_in_order_and_old_edges_keep_their_costs(rng):
+    x, y = rng.normal(size=(30, 3)), rng.normal(size=(40, 3))
+    support = knn_support(x, y, k=3, make_feasible=False)
+    assert with_pairs(support, support.rows[::-1], support.columns[::-1], x, y) is support
+    rows = np.concatenate([rng.integers(0, 30, 200), support.rows[:5]])
+    columns = np.concatenate([rng.integers(0, 40, 200), support.columns[:5]])
+    grown = with_pairs(support, rows, columns, x, y)
+    keys = grown.rows * 40 + grown.columns
+    assert np.all(np.diff(keys) > 0)  # still sorted by (i, j), each pair once
+    expected = set(zip(support.rows.tolist(), support.columns.tolist(), strict=True))
+    expected |= set(zip(rows.tolist(), columns.tolist(), strict=True))
+    assert set(zip(grown.rows.tolist(), grown.columns.tolist(), strict=True)) == expected
+    np.testing.assert_allclose(
+        grown.costs, np.sum((x[grown.rows] - y[grown.columns]) ** 2, axis=1), rtol=1e-14
+    )
+    old = np.searchsorted(keys, support.rows * 40 + support.columns)
+    np.testing.assert_array_equal(grown.costs[old], support.costs)
+    assert (grown.knn_edges, grown.added_edges) == (support.knn_edges, support.added_edges)

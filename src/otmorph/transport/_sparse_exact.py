@@ -40,7 +40,7 @@ from scipy import sparse
 
 from otmorph.transport._cloud_problem import InfeasibleSupportError, cloud_problem
 from otmorph.transport._dual_bound import squared_euclidean_lower_bound, violated_edges
-from otmorph.transport._support import Support
+from otmorph.transport._support import Support, with_pairs
 
 _ITERATION_LIMIT = 10**12  # POT's default (1e5) silently stops early from ~10k points
 MAX_ROUNDS = 16  # solves per problem at most, pricing rounds included
@@ -129,16 +129,14 @@ def sparse_network_simplex(
     problem = cloud_problem(x, y, a, b, k, make_feasible, cost, support, guide, coarse_clusters)
     support, a, b = problem.support, problem.a, problem.b
     n, m = support.shape
-    knn_edges, added_edges = support.knn_edges, support.added_edges
-    rows, columns, costs = support.rows, support.columns, support.costs
     rounds = []
     while True:
-        solved = _solve_on_support(rows, columns, costs, a, b, n, m)
+        solved = _solve_on_support(support.rows, support.columns, support.costs, a, b, n, m)
         value, bound = solved.value, None
         if cost == "sqeuclidean":
             bound = squared_euclidean_lower_bound(problem.x, problem.y, a, b, solved.potential_y)
         gap = None if bound is None else _relative_gap(value, bound)
-        rounds.append({"edges": len(rows), "cost": value, "lower_bound": bound, "gap": gap})
+        rounds.append({"edges": len(support.rows), "cost": value, "lower_bound": bound, "gap": gap})
         if gap is None or max_gap is None:
             refinement = "not refined"
             break
@@ -152,15 +150,12 @@ def sparse_network_simplex(
             problem.x, problem.y, solved.potential_x, solved.potential_y,
             tolerance=PRICING_TOLERANCE * max(value, 1e-300),
         )  # fmt: skip
-        keys = rows * m + columns
-        fresh = np.setdiff1d(priced[:, 0] * m + priced[:, 1], keys, assume_unique=False)
-        if len(fresh) == 0:
+        grown = with_pairs(support, priced[:, 0], priced[:, 1], problem.x, problem.y, cost)
+        if grown is support:
             # no pair prices below zero: the plan is optimal over all pairs, the gap rounding
             refinement = "optimal over all pairs"
             break
-        keys = np.union1d(keys, fresh)
-        rows, columns = keys // m, keys % m
-        costs = _edge_costs(problem.x, problem.y, rows, columns, cost)
+        support = grown
     plan_rows, plan_columns, values = solved.rows, solved.columns, solved.values
     row_error = np.abs(np.bincount(plan_rows, values, n) - a).sum()
     column_error = np.abs(np.bincount(plan_columns, values, m) - b).sum()
@@ -172,10 +167,10 @@ def sparse_network_simplex(
         value,
         float(row_error + column_error),
         {
-            "support_edges": len(rows),
-            "knn_edges": knn_edges,
-            "added_edges": added_edges,
-            "priced_edges": int(len(rows) - len(support.rows)),
+            "support_edges": len(support.rows),
+            "knn_edges": support.knn_edges,
+            "added_edges": support.added_edges,
+            "priced_edges": int(len(support.rows) - len(problem.support.rows)),
             "nonzeros": len(values),
             "result_code": solved.result_code,
             # certified: the optimum over *all* pairs lies in [lower_bound, cost]
@@ -232,11 +227,6 @@ def _solve_on_support(rows, columns, costs, a, b, n, m) -> _SupportSolution:
         np.asarray(log["v"], dtype=np.float64),
         int(log["result_code"]),
     )
-
-
-def _edge_costs(x, y, rows, columns, cost: str) -> np.ndarray:
-    squared = np.sum((x[rows] - y[columns]) ** 2, axis=1)
-    return squared if cost == "sqeuclidean" else np.sqrt(squared)
 
 
 def _relative_gap(value: float, bound: float) -> float:

@@ -94,14 +94,14 @@ def knn_support(
     _, to_p = cKDTree(guide).query(y, k=k_p, workers=-1)
     rows = np.concatenate([np.repeat(np.arange(n), k_q), to_p.reshape(-1)])
     columns = np.concatenate([to_q.reshape(-1), np.repeat(np.arange(m), k_p)])
-    keys = _sorted_unique(rows.astype(np.int64) * m + columns)
+    keys = sorted_unique(rows.astype(np.int64) * m + columns)
     knn_edges = len(keys)
     added = 0
     if make_feasible:
         a = np.full(n, 1.0 / n) if a is None else a
         b = np.full(m, 1.0 / m) if b is None else b
         extra_rows, extra_columns, _ = morton_north_west_corner(guide, y, a, b)
-        all_keys = _sorted_unique(np.concatenate([keys, extra_rows * m + extra_columns]))
+        all_keys = sorted_unique(np.concatenate([keys, extra_rows * m + extra_columns]))
         added = len(all_keys) - knn_edges
         keys = all_keys
     rows, columns = keys // m, keys % m
@@ -141,7 +141,7 @@ def morton_north_west_corner(x, y, a, b):
     cumulative_p = np.cumsum(a[order_p]) / a.sum()
     cumulative_q = np.cumsum(b[order_q]) / b.sum()
     # Merging the two cumulative sums gives the staircase: each breakpoint is one edge.
-    breaks = _sorted_unique(np.concatenate([cumulative_p[:-1], cumulative_q[:-1]]))
+    breaks = sorted_unique(np.concatenate([cumulative_p[:-1], cumulative_q[:-1]]))
     positions = np.concatenate([[0.0], breaks])
     i = np.minimum(np.searchsorted(cumulative_p, positions, side="right"), len(x) - 1)
     j = np.minimum(np.searchsorted(cumulative_q, positions, side="right"), len(y) - 1)
@@ -149,12 +149,65 @@ def morton_north_west_corner(x, y, a, b):
     return order_p[i].astype(np.int64), order_q[j].astype(np.int64), masses
 
 
-def _sorted_unique(values: np.ndarray) -> np.ndarray:
-    """``np.unique`` by sorting (numpy 2.4's hash-based unique took 2.6 of 3.9 s at 100k)."""
+def sorted_unique(values: np.ndarray) -> np.ndarray:
+    """``np.unique`` by sorting (numpy 2.4's hash-based unique took 2.6 of 3.9 s at 100k).
+
+    Also behind ``union1d``, ``setdiff1d`` and ``unique(axis=0)``: measured in
+    the pricing of a 50k × 180k tomato4d problem, those took 134 of 479 s.
+    """
     values = np.sort(values)
     keep = np.ones(len(values), dtype=bool)
     keep[1:] = values[1:] != values[:-1]
     return values[keep]
+
+
+def with_pairs(
+    support: Support,
+    rows: np.ndarray,
+    columns: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    cost: str = "sqeuclidean",
+) -> Support:
+    """``support`` with those of the pairs (rows[e], columns[e]) it lacks, still sorted by (i, j).
+
+    Parameters
+    ----------
+    support : Support
+    rows, columns : (e,) int64
+        Candidate pairs, in any order, repeats allowed.
+    x : (n, d) float64
+    y : (m, d) float64
+        The points ``support`` joins, for the new edges' costs.
+    cost : {"sqeuclidean", "euclidean"}
+
+    Returns
+    -------
+    Support
+        ``support`` itself when every pair is already in it; otherwise a new
+        one whose old edges keep their costs.
+    """
+    m = support.shape[1]
+    keys = support.rows * m + support.columns  # sorted: the support's own order
+    candidates = sorted_unique(np.asarray(rows, dtype=np.int64) * m + columns)
+    places = np.searchsorted(keys, candidates)
+    present = places < len(keys)
+    present[present] = keys[places[present]] == candidates[present]
+    fresh, places = candidates[~present], places[~present]
+    if len(fresh) == 0:
+        return support
+    fresh_rows, fresh_columns = fresh // m, fresh % m
+    squared = np.sum((x[fresh_rows] - y[fresh_columns]) ** 2, axis=1)
+    fresh_costs = squared if cost == "sqeuclidean" else np.sqrt(squared)
+    # inserting at the sorted places keeps the (i, j) order without sorting again
+    return Support(
+        np.insert(support.rows, places, fresh_rows),
+        np.insert(support.columns, places, fresh_columns),
+        np.insert(support.costs, places, fresh_costs),
+        support.shape,
+        support.knn_edges,
+        support.added_edges,
+    )
 
 
 def support_is_feasible(support: Support, a: np.ndarray, b: np.ndarray) -> bool | None:
