@@ -477,7 +477,10 @@ for match in matches:
 """
 _PAIR_TRANSPORT = """
 settings = TransportSettings(max_gap=globals().get("MAX_GAP"),
-                             solver=globals().get("SOLVER", "network_simplex"))
+                             solver=globals().get("SOLVER", "network_simplex"),
+                             pricing_epsilon_factor=globals().get(
+                                 "PRICING_EPSILON_FACTOR",
+                                 TransportSettings().pricing_epsilon_factor))
 pairs, records = transport_matches(clouds[0], clouds[1], problems, settings, 2)
 upper = sum(r.get("upper_bound", r.get("cost", 0)) for r in records)  # a feasible plan's cost
 FIGURES = {"points": [len(c) for c in clouds], "problems": len(problems), "pairs": len(pairs),
@@ -553,6 +556,13 @@ CASES["  the same with solver priced_sinkhorn (certified, max_gap 0.02)"] = (
     + _PAIR_PROBLEMS
     + _PAIR_TRANSPORT
 )
+CASES["  the same with priced_sinkhorn at pricing_epsilon_factor 0.01"] = (
+    "PRESET = 'large'\nSOLVER = 'priced_sinkhorn'\nPRICING_EPSILON_FACTOR = 0.01\n"
+    + _PAIR_SCANS
+    + "# timed\n"
+    + _PAIR_PROBLEMS
+    + _PAIR_TRANSPORT
+)
 CASES["  its transport only, largest problems first vs match order (medians of 3 inside)"] = (
     "PRESET = 'large'\n" + _PAIR_SCANS + _PAIR_PROBLEMS + _SCHEDULES
 )
@@ -599,6 +609,27 @@ SINGLE_RUN_CASES = {
     "  its transport only, largest problems first vs match order (medians of 3 inside)",
 }
 
+_TOMATO_WHOLE = """
+import numpy as np
+from otmorph.io.scans import load_scan
+from otmorph.transport import priced_sinkhorn, sparse_network_simplex
+x = load_scan(TOMATO / "03-06.xyz").points.astype(np.float64)
+y = load_scan(TOMATO / "03-08.ply").points.astype(np.float64)
+"""
+_TOMATO_WHOLE_SOLVE = """
+if SOLVER == "priced_sinkhorn":
+    result = priced_sinkhorn(x, y, threads=2)
+    diagnostics = result.diagnostics
+    FIGURES = {"upper bound": f"{diagnostics['upper_bound']:.3f}",
+               "iterations": result.iterations, "runs": diagnostics["rounds"],
+               "ε levels": len(diagnostics["epsilon_levels"])}
+else:
+    result = sparse_network_simplex(x, y)
+    diagnostics = result.diagnostics
+    FIGURES = {"cost": f"{result.cost:.3f}"}
+FIGURES["lower bound"] = f"{diagnostics['lower_bound']:.3f}"
+FIGURES["certified gap"] = f"{diagnostics['optimality_gap']:.2%}"
+"""
 TOMATO_CASES: dict[str, str] = {
     "ingest_scan tomato 03-10.ply (261k points), otmorph PLY reader": """
 from otmorph.io.scans import load_scan
@@ -616,6 +647,14 @@ from otmorph.io.scans import load_scan
 # timed
 load_scan(TOMATO / "03-06.xyz")
 """,
+    # One whole-cloud problem of real scans: days 1 → 3, no segments (the evaluation's
+    # baseline transport has this shape), each solver in its own process.
+    "tomato4d days 1 → 3 whole clouds (50k → 180k points), priced_sinkhorn, 2 threads": (
+        _TOMATO_WHOLE + "SOLVER = 'priced_sinkhorn'\n# timed\n" + _TOMATO_WHOLE_SOLVE
+    ),
+    "  the same, network simplex (one solve on the guided support)": (
+        _TOMATO_WHOLE + "SOLVER = 'network_simplex'\n# timed\n" + _TOMATO_WHOLE_SOLVE
+    ),
 }
 
 _RUNNER = """

@@ -11,7 +11,7 @@ from otmorph.transport import (
     sparse_sinkhorn,
     squared_euclidean_lower_bound,
 )
-from otmorph.transport._coarse_guide import voxel_clusters
+from otmorph.transport._coarse_guide import coarse_transport, voxel_clusters
 
 
 def _grown_stem(rng, n, m):
@@ -141,3 +141,22 @@ def test_priced_pairs_are_exactly_those_below_zero_reduced_cost(rng):
     # with fewer per point: a subset, always of violated pairs
     few = violated_edges(x, y, f, g, per_point=2)
     assert len(few) and (reduced[few[:, 0], few[:, 1]] < 0).all()
+
+
+def test_the_coarse_dual_carried_to_the_points_is_the_exact_dual_where_clusters_are_points(rng):
+    # every cloud no larger than the cluster cap: the coarse problem is the exact one, and
+    # the c-transform of its dual on P is an optimal dual on Q (the bound reaches the optimum)
+    x, y = _grown_stem(rng, 120, 150)
+    a, b = np.full(120, 1 / 120), np.full(150, 1 / 150)
+    optimum = _dense_optimum(x, y)
+    exact = coarse_transport(x, y, a, b, clusters=150)
+    assert exact.spread == 0.0
+    bound = squared_euclidean_lower_bound(x, y, a, b, exact.target_potential(y))
+    assert bound == pytest.approx(optimum, rel=1e-9)
+    # coarser clusters: still a valid bound, looser, and the spread says by how much scale
+    coarse = coarse_transport(x, y, a, b, clusters=20)
+    assert 0 < coarse.spread < 0.05
+    assert squared_euclidean_lower_bound(x, y, a, b, coarse.target_potential(y)) <= optimum
+    np.testing.assert_allclose(
+        coarse.guided_positions(x), guided_positions(x, y, a, b, clusters=20), atol=0
+    )

@@ -6,14 +6,14 @@ import pytest
 from scipy.spatial.distance import cdist
 
 from otmorph.transport import squared_euclidean_lower_bound
-from otmorph.transport._dual_bound import _c_transform
+from otmorph.transport._dual_bound import _lifted_neighbours, c_transform
 
 
 def test_the_c_transform_is_the_brute_force_minimum(rng):
     points, others = rng.normal(size=(60, 3)), rng.normal(size=(45, 3))
     potential = rng.normal(size=45)
     brute = np.min(cdist(points, others, "sqeuclidean") - potential[None, :], axis=1)
-    np.testing.assert_allclose(_c_transform(points, others, potential), brute, rtol=1e-12)
+    np.testing.assert_allclose(c_transform(points, others, potential), brute, rtol=1e-12)
 
 
 def test_every_potential_bounds_the_optimum_from_below_and_the_optimal_one_reaches_it(rng):
@@ -34,3 +34,24 @@ def test_a_potential_of_the_wrong_length_is_refused(rng):
     x, y = rng.normal(size=(5, 3)), rng.normal(size=(6, 3))
     with pytest.raises(ValueError, match=r"potential_y: expected shape \(6,\), received \(5,\)"):
         squared_euclidean_lower_bound(x, y, np.full(5, 0.2), np.full(6, 1 / 6), np.zeros(5))
+
+
+@pytest.mark.parametrize("curvature", [-3.0, -0.6, 0.0, 0.5, 0.85, 1.4])
+def test_the_lifted_query_finds_the_least_reduced_costs_under_scaling_and_shifting_potentials(
+    rng, curvature
+):
+    # potentials of grown (curvature > 0), shrunk (< 0) and moved clouds, plus noise: the
+    # quadratic trend the query takes out must leave the order of the pairs unchanged
+    points = rng.normal(size=(120, 3)) * 30.0
+    others = rng.normal(size=(150, 3)) * 20.0 + 15.0
+    potential = curvature * np.sum(others**2, axis=1) + others @ rng.normal(size=3) * 40
+    potential += rng.normal(size=150) * 50.0
+    reduced = cdist(points, others, "sqeuclidean") - potential[None, :]
+    found = _lifted_neighbours(points, others, potential, 3, detrend=True)
+    least = np.sort(reduced, axis=1)[:, :3]
+    scale = np.abs(reduced).max()
+    np.testing.assert_allclose(np.take_along_axis(reduced, found, 1), least, atol=1e-9 * scale)
+    brute = reduced.min(axis=1)
+    for detrend in (False, True):
+        values = c_transform(points, others, potential, detrend)
+        np.testing.assert_allclose(values, brute, atol=1e-9 * scale)

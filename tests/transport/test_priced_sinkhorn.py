@@ -68,25 +68,32 @@ def test_pricing_adds_the_pairs_the_raw_support_lacks(rng):
     assert unpriced.diagnostics["priced_edges"] == 0
     assert unpriced.diagnostics["refinement"] == "not refined"
     assert priced.diagnostics["priced_edges"] > 0 and priced.diagnostics["rounds"] > 2
-    assert priced.diagnostics["refinement"] in ("no pair prices below zero", "settled")
+    assert priced.diagnostics["refinement"] in (
+        "within max_gap",
+        "no pair prices below zero",
+        "settled",
+    )
     assert priced.cost < 1.02 * optimum < 1.2 * optimum < unpriced.cost
     # and each certificate says so
     assert (
         priced.diagnostics["optimality_gap"] < 0.02 < 0.2 < unpriced.diagnostics["optimality_gap"]
     )
-    stopped = priced_sinkhorn(x, y, guide="none", max_rounds=1, max_gap=1.0)
+    # a gap it cannot reach: at most max_rounds priced runs per ε, then ε is halved
+    stopped = priced_sinkhorn(x, y, guide="none", max_rounds=1, max_gap=0.0)
     assert stopped.diagnostics["refinement"] == "stopped at max_rounds"
-    assert stopped.diagnostics["rounds"] == 2  # one priced run, then the run to tol
-    # a gap the starting ε cannot certify makes it halve ε, warm, and say so
-    levels = priced.diagnostics["epsilon_levels"]
+    priced_per_epsilon = {}
+    for run in stopped.diagnostics["round_log"]:
+        priced = int("priced" in run)
+        priced_per_epsilon[run["epsilon"]] = priced_per_epsilon.get(run["epsilon"], 0) + priced
+    assert set(priced_per_epsilon.values()) == {1}  # one pricing round per ε, no more
+    levels = stopped.diagnostics["epsilon_levels"]
+    assert len(levels) == 5  # the first ε and four halvings
     assert all(
         later["epsilon"] == earlier["epsilon"] / 2 for earlier, later in itertools.pairwise(levels)
     )
-    last = levels[-1]
-    assert (last["upper_bound"], last["lower_bound"]) == (
-        priced.diagnostics["upper_bound"],
-        priced.diagnostics["lower_bound"],
-    )
+    # the best lower bound of any round is kept; the final plan is certified once more
+    lowers = [level["lower_bound"] for level in levels]
+    assert lowers == sorted(lowers) and stopped.diagnostics["lower_bound"] >= lowers[-1]
 
 
 def test_the_feasible_plan_cost_is_the_cost_of_a_plan_that_meets_its_marginals(rng):

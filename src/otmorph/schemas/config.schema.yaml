@@ -226,7 +226,7 @@ properties:
           default: {}
           properties:
             solver:
-              description: network_simplex (exact OT on the kNN support; default, 40x faster than sinkhorn here), sinkhorn (entropic OT on the same support, the thesis' choice) or priced_sinkhorn (sparse Sinkhorn whose support gains the pairs its potentials price below zero, with a certified gap to the optimum over all pairs; on tomato4d's large segments 1.2-1.8x faster than network_simplex and certified within 2 %, on the synthetic large pair 1.8x slower).
+              description: network_simplex (exact OT on the kNN support; default, 40x faster than sinkhorn here), sinkhorn (entropic OT on the same support, the thesis' choice) or priced_sinkhorn (multiscale sparse Sinkhorn started from the coarse transport's dual, whose support gains the pairs its potentials price below zero, with a certified gap to the optimum over all pairs; on tomato4d days 1 -> 3 as whole clouds, 50k -> 180k points, 62 s certified within 1.7 % against the network simplex's 257 s and 23 %; slower than the network simplex on segments of up to ~30k points).
               type: string
               enum: [network_simplex, sinkhorn, priced_sinkhorn]
               default: network_simplex
@@ -266,7 +266,7 @@ properties:
               minimum: 1
               default: 1000
             pricing_epsilon_factor:
-              description: priced_sinkhorn; the starting epsilon as this multiple of the median edge cost of the starting kNN support. Epsilon is then halved while the certified gap exceeds max_gap, so this sets the speed more than the result (tomato4d 25k x 103k segment, 2 cores, 0.04 / 0.01; 81 / 153 s, both certified within 2 %).
+              description: priced_sinkhorn; the starting epsilon as this multiple of the median edge cost of the starting kNN support. Epsilon is then halved while the certified gap exceeds max_gap, so this sets the speed more than the result.
               type: number
               exclusiveMinimum: 0
               default: 0.04

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from otmorph.arrays import checked_points
-from otmorph.transport._coarse_guide import guided_positions
+from otmorph.transport._coarse_guide import CoarseTransport, coarse_transport
 from otmorph.transport._support import Support, knn_support, morton_order, support_is_feasible
 from otmorph.transport._weights import check_weights
 
@@ -32,6 +32,8 @@ class CloudProblem:
         Sorted position → input index (identity for a caller's support).
     x, y : (n, d), (m, d) float64
         The sorted points.
+    coarse : CoarseTransport or None
+        The coarse transport that guided the support (``guide="coarse"``).
     """
 
     support: Support
@@ -41,6 +43,7 @@ class CloudProblem:
     order_y: np.ndarray
     x: np.ndarray
     y: np.ndarray
+    coarse: CoarseTransport | None = None
 
 
 def cloud_problem(
@@ -77,13 +80,16 @@ def cloud_problem(
     # Points sorted along one Z-order curve make the sparse reductions cache friendly
     # (measured 2.2× at 330k points); solvers map the plan back to the input order.
     order_x, order_y = np.arange(n), np.arange(m)
+    coarse = positions = None
     if support is None:
         both = np.concatenate([x, y])
         order_x = morton_order(x, both.min(axis=0), both.max(axis=0))
         order_y = morton_order(y, both.min(axis=0), both.max(axis=0))
         a, b = a[order_x], b[order_y]
         x, y = x[order_x], y[order_y]
-        positions = guided_positions(x, y, a, b, coarse_clusters) if guide == "coarse" else None
+        if guide == "coarse":
+            coarse = coarse_transport(x, y, a, b, coarse_clusters)
+            positions = coarse.guided_positions(x)
         support = knn_support(
             x, y, k, a, b, make_feasible=make_feasible, cost=cost, guide=positions
         )
@@ -104,4 +110,4 @@ def cloud_problem(
             f"{int((~has_edge_p).sum())} points of P and {int((~has_edge_q).sum())} of Q "
             "have no edge in the support"
         )
-    return CloudProblem(support, a, b, order_x, order_y, x, y)
+    return CloudProblem(support, a, b, order_x, order_y, x, y, coarse)

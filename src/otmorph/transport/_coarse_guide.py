@@ -25,12 +25,103 @@ the guided support.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from otmorph.transport._dual_bound import c_transform
 from otmorph.voxels import cell_keys
 
 _COARSE_ITERATIONS = 10**9  # POT's default 1e5 stops early from ~1k clusters
 _GRID_TRIES = 12
+
+
+@dataclass(frozen=True)
+class CoarseTransport:
+    """The exact transport between the two clouds' voxel clusters.
+
+    Attributes
+    ----------
+    labels_x : (n,) int64
+        Cluster of each point of P.
+    centres_x : (c, d) float64
+    centres_y : (c', d) float64
+        Mass-weighted centroids of the clusters.
+    potential_x : (c,) float64
+    potential_y : (c',) float64
+        The coarse problem's optimal duals: u_I + v_J ≤ |x_I − y_J|², tight on the plan.
+    barycentres : (c, d) float64
+        Where each cluster of P sends its mass on average.
+    spread : float
+        Mean squared distance of the points to their clusters' centroids (both
+        clouds): the scale below which the coarse duals say nothing.
+    """
+
+    labels_x: np.ndarray
+    centres_x: np.ndarray
+    centres_y: np.ndarray
+    potential_x: np.ndarray
+    potential_y: np.ndarray
+    barycentres: np.ndarray
+    spread: float
+
+    def target_potential(self, y: np.ndarray) -> np.ndarray:
+        """A potential on Q's points ``y`` (m, d): the c-transform of the coarse dual on P.
+
+        With every cluster a single point it is the exact problem's optimal dual;
+        otherwise it is right to about ``spread``, and a solver started from it
+        has only the scales below that left to settle.
+        """
+        return c_transform(y, self.centres_x, self.potential_x)
+
+    def guided_positions(self, x: np.ndarray) -> np.ndarray:
+        """P's points ``x`` each shifted by its cluster's barycentric displacement."""
+        return x + (self.barycentres - self.centres_x)[self.labels_x]
+
+
+def coarse_transport(
+    x: np.ndarray, y: np.ndarray, a: np.ndarray, b: np.ndarray, clusters: int = 1000
+) -> CoarseTransport:
+    """The coarse problem between at most ``clusters`` voxel clusters a cloud, solved exactly.
+
+    Parameters
+    ----------
+    x : (n, d) float64
+        Source points.
+    y : (m, d) float64
+        Target points.
+    a, b : (n,), (m,) float64
+        Positive masses with equal sums.
+    clusters : int
+        Occupied voxels per cloud at most; a cloud with no more points than this
+        is its own clustering (then the coarse problem is the exact one).
+    """
+    import ot
+
+    if clusters < 1:
+        raise ValueError(f"clusters: expected ≥ 1, received {clusters}")
+    labels_x, centres_x, weights_x = voxel_clusters(x, a, clusters)
+    labels_y, centres_y, weights_y = voxel_clusters(y, b, clusters)
+    weights_y = weights_y * (weights_x.sum() / weights_y.sum())
+    plan, log = ot.emd(
+        weights_x, weights_y, ot.dist(centres_x, centres_y), numItermax=_COARSE_ITERATIONS, log=True
+    )
+    if log["result_code"] != 1:
+        raise RuntimeError(
+            f"coarse transport ({len(centres_x)} × {len(centres_y)} clusters) did not reach "
+            f"the optimum: {log['warning']}"
+        )
+    spread_x = np.sum(a * np.sum((x - centres_x[labels_x]) ** 2, axis=1)) / a.sum()
+    spread_y = np.sum(b * np.sum((y - centres_y[labels_y]) ** 2, axis=1)) / b.sum()
+    return CoarseTransport(
+        labels_x,
+        centres_x,
+        centres_y,
+        np.asarray(log["u"], dtype=np.float64),
+        np.asarray(log["v"], dtype=np.float64),
+        (plan @ centres_y) / weights_x[:, None],
+        float(max(spread_x, spread_y)),
+    )
 
 
 def guided_positions(
@@ -47,31 +138,14 @@ def guided_positions(
     a, b : (n,), (m,) float64
         Positive masses with equal sums.
     clusters : int
-        Occupied voxels per cloud at most; a cloud with no more points than this
-        is its own clustering (then the coarse problem is the exact one).
+        Occupied voxels per cloud at most (see :func:`coarse_transport`).
 
     Returns
     -------
     (n, d) float64
         The guided positions: each point shifted by its cluster's displacement.
     """
-    import ot
-
-    if clusters < 1:
-        raise ValueError(f"clusters: expected ≥ 1, received {clusters}")
-    labels_x, centres_x, weights_x = voxel_clusters(x, a, clusters)
-    _, centres_y, weights_y = voxel_clusters(y, b, clusters)
-    weights_y = weights_y * (weights_x.sum() / weights_y.sum())
-    plan, log = ot.emd(
-        weights_x, weights_y, ot.dist(centres_x, centres_y), numItermax=_COARSE_ITERATIONS, log=True
-    )
-    if log["result_code"] != 1:
-        raise RuntimeError(
-            f"coarse transport ({len(centres_x)} × {len(centres_y)} clusters) did not reach "
-            f"the optimum: {log['warning']}"
-        )
-    barycentres = (plan @ centres_y) / weights_x[:, None]
-    return x + (barycentres - centres_x)[labels_x]
+    return coarse_transport(x, y, a, b, clusters).guided_positions(x)
 
 
 def voxel_clusters(

@@ -18,9 +18,16 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from otmorph.transport._support import sorted_unique
+
 
 def squared_euclidean_lower_bound(
-    x: np.ndarray, y: np.ndarray, a: np.ndarray, b: np.ndarray, potential_y: np.ndarray
+    x: np.ndarray,
+    y: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    potential_y: np.ndarray,
+    detrend: bool = False,
 ) -> float:
     """A lower bound on min Σ T_ij |x_i − y_j|² from any potential on Q.
 
@@ -37,12 +44,14 @@ def squared_euclidean_lower_bound(
         Masses with equal sums.
     potential_y : (m,) float64
         Any potential g on Q (the tighter, the closer to an optimal dual).
+    detrend : bool
+        Faster transforms, see :func:`c_transform`.
     """
     potential_y = np.asarray(potential_y, dtype=np.float64)
     if potential_y.shape != (len(y),):
         raise ValueError(f"potential_y: expected shape ({len(y)},), received {potential_y.shape}")
-    potential_x = _c_transform(x, y, potential_y)
-    potential_y = _c_transform(y, x, potential_x)
+    potential_x = c_transform(x, y, potential_y, detrend)
+    potential_y = c_transform(y, x, potential_x, detrend)
     return float(np.sum(a * potential_x) + np.sum(b * potential_y))  # no BLAS: see _sinkhorn
 
 
@@ -79,23 +88,112 @@ def violated_edges(
         violated = reduced < -tolerance
         pairs = np.column_stack([mine[violated], theirs[violated]])
         found.append(pairs[:, ::-1] if flip else pairs)
-    return np.unique(np.concatenate(found).astype(np.int64), axis=0)
+    pairs = np.concatenate(found).astype(np.int64)
+    keys = sorted_unique(pairs[:, 0] * len(y) + pairs[:, 1])  # not np.unique: see sorted_unique
+    return np.column_stack([keys // len(y), keys % len(y)])
 
 
-def _c_transform(points, others, potential):
-    """(len(points),) min over ``others`` of |p − o_j|² − potential_j, by one lifted 1-NN query."""
-    nearest = _lifted_neighbours(points, others, potential, 1)[:, 0]
+def c_transform(
+    points: np.ndarray,
+    others: np.ndarray,
+    potential: np.ndarray,
+    detrend: bool = False,
+    with_nearest: bool = False,
+):
+    """The c-transform of ``potential`` for the squared Euclidean cost, by one lifted 1-NN query.
+
+    Parameters
+    ----------
+    points : (n, d) float64
+    others : (m, d) float64
+    potential : (m,) float64
+    detrend : bool
+        Take the potential's quadratic trend into the queries first
+        (:func:`_without_quadratic_trend`): the same minima, found faster where
+        the potential spreads widely, but near-ties may resolve to another
+        neighbour in the last bit, so off where recorded bounds must stay
+        byte-identical.
+    with_nearest : bool
+        Also return the minimising index of every point.
+
+    Returns
+    -------
+    (n,) float64
+        min_j |p_i − o_j|² − potential_j.
+    (n,) int64, only with ``with_nearest``
+        The j reaching it.
+    """
+    nearest = _lifted_neighbours(points, others, potential, 1, detrend)[:, 0]
     # the exact value at the neighbour found, not the lifted distance's rounding
-    return np.sum((points - others[nearest]) ** 2, axis=1) - potential[nearest]
+    values = np.sum((points - others[nearest]) ** 2, axis=1) - potential[nearest]
+    return (values, nearest.astype(np.int64)) if with_nearest else values
 
 
-def _lifted_neighbours(points, others, potential, count):
+def _lifted_neighbours(points, others, potential, count, detrend=False):
     """(len(points), count) indices of ``others`` of least |p − o_j|² − potential_j."""
-    top = float(potential.max())
-    lifted_others = np.column_stack([others, np.sqrt(top - potential)])
-    lifted_points = np.column_stack([points, np.zeros(len(points))])
+    queries, residual = points, potential
+    if detrend:
+        queries, residual = _without_quadratic_trend(points, others, potential)
+    top = float(residual.max())
+    lifted_others = np.column_stack([others, np.sqrt(top - residual)])
+    lifted_points = np.column_stack([queries, np.zeros(len(queries))])
     # unbalanced, uncompacted: 1.8× faster to build and query here, same neighbours
     tree = cKDTree(lifted_others, balanced_tree=False, compact_nodes=False)
     count = min(count, len(others))
     _, nearest = tree.query(lifted_points, k=count, workers=-1)
     return np.asarray(nearest).reshape(len(points), count)
+
+
+# the trend's curvature at most: queries are scaled by 1 / (1 − α), a growth of up to 10×
+MAX_CURVATURE = 0.9
+
+
+def _without_quadratic_trend(points, others, potential):
+    """Queries q and residual potentials r that order the ``others`` as ``potential`` does.
+
+    Per query, |q − o_j|² − r_j orders the o_j as |p − o_j|² − potential_j does.
+    The lifted query slows down as the potential's spread grows against the
+    points' spacing (its ball around each query holds more points). A growing
+    or moving cloud's potential is mostly α|o|² + 2⟨t, o⟩ (a scaling and a
+    shift: for y = s x the optimal g is (1 − 1/s)|y|²), and that part can be
+    moved into the queries exactly:
+
+        |p − o|² − α|o|² − 2⟨t, o⟩ − h = (1 − α) (|o − q|² − h / (1 − α)) + const(p),
+        q = (p + t) / (1 − α),
+
+    so per query the order over o is unchanged. α and t are the least-squares
+    fit, α at most ``MAX_CURVATURE``; kept only when the residual spreads
+    less than the potential (measured on a 50k → 180k tomato4d pair, both
+    transforms of one certificate: spreads 502 → 359 and 873 → 453 mm², 2.1 →
+    1.3 s and 1.3 → 0.7 s). The fit is solved from normal
+    equations summed without BLAS, so it does not depend on thread counts.
+    """
+    centre = others.mean(axis=0)
+    scale = float(np.sqrt(np.mean(np.sum((others - centre) ** 2, axis=1))))
+    if not scale > 0:
+        return points, potential
+    unit = (others - centre) / scale
+    design = np.column_stack([np.sum(unit**2, axis=1), 2 * unit, np.ones(len(unit))])
+    curvature = _least_squares(design, potential)[0] / scale**2
+    if not curvature <= MAX_CURVATURE:
+        curvature = MAX_CURVATURE
+    rest = potential - curvature * scale**2 * design[:, 0]
+    linear = _least_squares(design[:, 1:], rest)[:-1]  # fitted again with α fixed
+    # in the points' own coordinates: α |o − c|² + 2⟨B, o − c⟩ / σ = α|o|² + 2⟨t, o⟩ + const
+    shift = linear / scale - curvature * centre
+    trend = curvature * np.sum(others**2, axis=1) + 2 * np.sum(others * shift, axis=1)
+    residual = (potential - trend) / (1 - curvature)
+    if not np.ptp(residual) < np.ptp(potential):
+        return points, potential
+    return (points + shift) / (1 - curvature), residual
+
+
+def _least_squares(design, values):
+    """Least-squares coefficients from the normal equations, every product summed by np.sum."""
+    columns = design.shape[1]
+    gram = np.empty((columns, columns))
+    for row in range(columns):
+        for column in range(columns):
+            gram[row, column] = np.sum(design[:, row] * design[:, column])
+    right = np.array([np.sum(design[:, row] * values) for row in range(columns)])
+    return np.linalg.lstsq(gram, right, rcond=None)[0]

@@ -7,39 +7,38 @@ support lacked). Pricing that support and solving again multiplies the time,
 because POT's ``ot.emd`` cannot start from the last solution. Sinkhorn can:
 its potentials carry over to a larger support unchanged.
 
-So this route (Schmitzer's shielding with an entropic solver):
+So this route (multiscale Sinkhorn with Schmitzer's shielding):
 
 1. the guided kNN support of :mod:`otmorph.transport._coarse_guide`;
-2. ε-scaled sparse Sinkhorn (:mod:`otmorph.transport._sinkhorn`) to the
-   marginal error ``pricing_tol`` at ε = ``epsilon_factor`` × the median edge
-   cost;
-3. pricing: the pairs whose reduced cost C_ij − f_i − g_j the potentials
-   price below zero are added (:func:`violated_edges`, a lifted k-NN query
-   from each side) and Sinkhorn goes on from the same potentials; repeated
-   until no pair prices below zero, a round adds at most 1 % of the
-   support's edges (``settled``), or after ``max_rounds`` rounds;
-4. a last run to the marginal error ``tol``;
-5. the certificate (below); while its gap exceeds ``max_gap`` the entropic
-   blur is what remains, so ε is halved and steps 3–5 repeat from the same
-   potentials (at most 4 times). ε is not chosen from the cost's scale
-   up front: the certificate decides.
+2. a start from the coarse problem's dual: its c-transform to Q's points is
+   right down to the clusters' spread, so of the ε-scaling stages only those
+   below the spread remain (50k → 180k tomato4d points: 150 iterations to
+   1e-2 instead of 1,190 through 9 stages);
+3. sparse Sinkhorn (:mod:`otmorph.transport._sinkhorn`) to the marginal
+   error ``pricing_tol`` at ε = ``epsilon_factor`` × the median edge cost;
+4. local pricing: around each point's image under the current plan, its
+   ``LOCAL_NEIGHBOURS`` nearest points of the other cloud are tried (plain
+   k-d tree queries) and the pairs of negative reduced cost C_ij − f_i − g_j
+   join the support; Sinkhorn goes on warm while a round adds more than 1 %
+   of the edges;
+5. the certificate (below), whose two c-transforms also give every point's
+   globally least reduced-cost partner: those pricing below zero join the
+   support (global pricing). Within ``max_gap`` the level ends; a global
+   round adding more than 1 % of the edges goes back to 3; else what is
+   left is the entropic blur, and ε is halved (at most 4 times), warm;
+6. a last run to the marginal error ``tol``, its plan certified again.
 
-The certificate. Lower bound: the c-transform bound of the potentials
-(:func:`squared_euclidean_lower_bound`), valid over *all* pairs. Upper
-bound: the cost of a plan that meets both marginals exactly, made from the
-Sinkhorn plan by scaling rows and columns down to their marginals and
-sending the remaining mass along the Z-order north-west corner of the
-deficits. The optimum lies in [lower_bound, upper_bound]; the gap is
-(upper − lower) / upper.
+The certificate. Lower bound: the double c-transform bound of g
+(:func:`squared_euclidean_lower_bound`), valid over *all* pairs; the best
+of all rounds is kept. Upper bound: the cost of a plan that meets both
+marginals exactly, made from the Sinkhorn plan by scaling rows and columns
+down to their marginals and sending the remaining mass along the Z-order
+north-west corner of the deficits. The optimum lies in [lower_bound,
+upper_bound]; the gap is (upper − lower) / upper.
 
-Measured (2 cores, ``benchmarks/transport_solvers.py``): on that tomato
-segment certified within 1.37 % in 38 s, where one network-simplex solve
-takes 70 s and certifies 4.9 %; on a 24,949 × 103,167 one 1.96 % in 87 s
-against 103 s and 41.6 %. It is not faster everywhere: on the synthetic
-``large`` pair's 88,324-point stem problem it takes 170 s against 92 s, and
-stops at 5.6 % after four halvings of ε. Hence opt-in. The plan handed on is
-the Sinkhorn plan itself (marginal error ≤ ``tol``): its row and column
-maxima are what :func:`round_plan` needs, and they are stable from 1e-3.
+Measured: see ``docs/benchmarks.md``. The plan handed on is the Sinkhorn plan
+itself (marginal error ≤ ``tol``): its row and column maxima are what
+:func:`round_plan` needs, and they are stable from 1e-3.
 
 Written by hand: POT's Sinkhorn solvers are dense, and no library prices a
 sparse entropic support.
@@ -51,14 +50,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import sparse
+from scipy.spatial import cKDTree
 
 from otmorph.transport._cloud_problem import cloud_problem
-from otmorph.transport._dual_bound import squared_euclidean_lower_bound, violated_edges
+from otmorph.transport._dual_bound import c_transform
 from otmorph.transport._sinkhorn import _epsilon_stages, _Kernel, _run_stages
-from otmorph.transport._support import Support, morton_north_west_corner
+from otmorph.transport._support import Support, morton_north_west_corner, with_pairs
 
 MAX_PRICING_ROUNDS = 16
-PRICED_PER_POINT = 2  # least reduced-cost pairs tried from every point, each side
+# a pair enters the support when its reduced cost is below −this × the plan's cost
+PRICING_TOLERANCE = 1e-12
+LOCAL_NEIGHBOURS = 8  # points of the other cloud tried around each point's image
 # pricing stops when a round adds no more than this share of the support's edges
 SETTLED_SHARE = 1e-2
 MAX_HALVINGS = 4  # ε is halved at most this often while the certified gap exceeds max_gap
@@ -81,8 +83,12 @@ class PricedSinkhornResult:
     diagnostics : dict
         ``lower_bound`` and ``upper_bound`` (the optimum over all pairs lies
         between), ``optimality_gap`` = (upper − lower) / upper, ``rounds``
-        (Sinkhorn runs, pricing included), ``priced_edges``, ``refinement``,
-        support sizes, ``epsilon``, and per round its edges and iterations.
+        (Sinkhorn runs, pricing included), ``priced_edges``, ``refinement``
+        (why the last ε level ended: ``within max_gap``, ``settled`` (pricing
+        over all pairs added ≤ 1 % of the edges), ``no pair prices below
+        zero``, ``stopped at max_rounds``, ``not refined`` (``max_rounds=0``)
+        or ``not converged`` (``max_iter`` reached)), support sizes,
+        ``epsilon``, and per run its edges, iterations and bounds.
     """
 
     plan: sparse.csr_matrix
@@ -160,17 +166,23 @@ def priced_sinkhorn(
     epsilon = epsilon_factor * float(np.median(positive)) if len(positive) else 1.0
     stages = _epsilon_stages(float(support.costs.max()), epsilon)
     f, g = np.zeros(n), np.zeros(m)
-    rounds, levels, iterations = [], [], 0
-    while True:
-        refinement = "stopped at max_rounds" if max_rounds else "not refined"
+    if problem.coarse is not None:
+        # Multiscale: start from the coarse problem's dual, right down to the clusters'
+        # spread, so only the ε stages below it remain (50k → 180k tomato4d points:
+        # 150 iterations to 1e-2 instead of 1,190 through 9 stages)
+        g = problem.coarse.target_potential(problem.y)
+        stages = [stage for stage in stages if stage <= max(epsilon, problem.coarse.spread)]
+    rounds, levels, iterations, lower = [], [], 0, -np.inf
+    refinement = "not refined"
+    x, y = problem.x, problem.y
+    while True:  # one ε level
         priced_rounds = 0
-        while True:
-            final = refinement != "stopped at max_rounds" or priced_rounds == max_rounds
+        while True:  # pricing rounds at this ε
             with _Kernel.on_support(support, threads) as kernel:
-                run = _run_stages(
-                    kernel, a, b, f, g, stages, tol if final else pricing_tol, max_iter
-                )
+                run = _run_stages(kernel, a, b, f, g, stages, pricing_tol, max_iter)
             f, g, iterations = run.f, run.g, iterations + run.iterations
+            stages = [epsilon]  # later runs start warm
+            values = np.exp((f[support.rows] + g[support.columns] - support.costs) / epsilon)
             rounds.append(
                 {
                     "epsilon": float(epsilon),
@@ -179,31 +191,103 @@ def priced_sinkhorn(
                     "marginal_error": run.error,
                 }
             )
-            stages = [epsilon]  # later runs start warm
-            if final:
+            if run.error > pricing_tol:
+                refinement = "not converged"
+                upper = feasible_plan_cost(x, y, a, b, support, values)
                 break
-            priced = violated_edges(problem.x, problem.y, f, g, per_point=PRICED_PER_POINT)
-            grown = _with_edges(support, priced, problem.x, problem.y)
-            rounds[-1]["priced"] = len(grown.rows) - len(support.rows)
-            priced_rounds += 1
-            if len(grown.rows) == len(support.rows):
-                refinement = "no pair prices below zero"
-            elif len(grown.rows) - len(support.rows) <= SETTLED_SHARE * len(support.rows):
-                # the last rounds add few pairs and cost a pricing query each (4 s at 128k
-                # points); 1 % rather than 0.1 % took a 25k × 103k tomato segment 114 → 81 s
-                refinement = "settled"
-            support = grown
-        values = np.exp((f[support.rows] + g[support.columns] - support.costs) / epsilon)
-        upper = feasible_plan_cost(problem.x, problem.y, a, b, support, values)
-        lower = squared_euclidean_lower_bound(problem.x, problem.y, a, b, g)
-        gap = max(0.0, (upper - lower) / upper) if upper > 0 else 0.0
-        levels.append({"epsilon": float(epsilon), "lower_bound": lower, "upper_bound": upper})
-        converged = run.error <= tol
-        if gap <= max_gap or not converged or len(levels) > MAX_HALVINGS:
+            slack = PRICING_TOLERANCE * float(np.sum(values * support.costs))
+            if priced_rounds < max_rounds:
+                # local pricing first: the pairs near where each point's mass goes now
+                local = _local_violations(x, y, f, g, support, values, slack)
+                grown = with_pairs(support, *local, x, y)
+                added = len(grown.rows) - len(support.rows)
+                if added > SETTLED_SHARE * len(support.rows):
+                    rounds[-1]["priced"] = added
+                    priced_rounds += 1
+                    support = grown
+                    continue
+            # settled locally (or no rounds left): certify over all pairs, which prices
+            # over all pairs too
+            upper = feasible_plan_cost(x, y, a, b, support, values)
+            certificate = _certificate(x, y, a, b, g)
+            lower = max(lower, certificate.lower_bound)
+            gap = _relative_gap(upper, lower)
+            rounds[-1].update(lower_bound=lower, upper_bound=upper)
+            if gap > max_gap:
+                if priced_rounds >= max_rounds:
+                    refinement = "stopped at max_rounds" if max_rounds else "not refined"
+                    break
+                # the certificate's minimisers are the globally least reduced-cost pairs
+                pairs = certificate.pairs
+                reduced = (
+                    np.sum((x[pairs[0]] - y[pairs[1]]) ** 2, axis=1) - f[pairs[0]] - g[pairs[1]]
+                )
+                below = reduced < -slack
+                grown = with_pairs(support, pairs[0][below], pairs[1][below], x, y)
+                added = len(grown.rows) - len(support.rows)
+                rounds[-1]["priced"] = added
+                priced_rounds += 1
+                support = grown
+                if added > SETTLED_SHARE * len(support.rows):
+                    continue
+                refinement = "settled" if added else "no pair prices below zero"
+            else:
+                refinement = "settled"  # within max_gap, to be confirmed at tol
+            # Within max_gap or settled over all pairs: polish to tol, certify that plan.
+            # At pricing_tol the marginal error sits in the slowest, widest modes, and
+            # repairing it can cost twice the optimum (synthetic segments); on a support
+            # still lacking pairs the polish itself is slow (16k iterations, tomato4d).
+            with _Kernel.on_support(support, threads) as kernel:
+                run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter)
+            f, g, iterations = run.f, run.g, iterations + run.iterations
+            values = np.exp((f[support.rows] + g[support.columns] - support.costs) / epsilon)
+            rounds.append(
+                {
+                    "epsilon": float(epsilon),
+                    "edges": len(support.rows),
+                    "iterations": run.iterations,
+                    "marginal_error": run.error,
+                }
+            )
+            if run.error > tol:
+                refinement = "not converged"
+                break
+            upper = feasible_plan_cost(x, y, a, b, support, values)
+            if _relative_gap(upper, lower) > max_gap:  # else the bound in hand suffices
+                lower = max(lower, _certificate(x, y, a, b, g).lower_bound)
+            gap = _relative_gap(upper, lower)
+            rounds[-1].update(lower_bound=lower, upper_bound=upper)
+            if gap <= max_gap:
+                refinement = "within max_gap"
             break
-        # the entropic blur dominates the gap: halve ε, warm from the same potentials
+        levels.append({"epsilon": float(epsilon), "lower_bound": lower, "upper_bound": upper})
+        if refinement in ("within max_gap", "not converged", "not refined"):
+            break
+        if len(levels) > MAX_HALVINGS:
+            break
+        # what the support lacked is priced in: the entropic blur is what remains, so halve
+        # ε and go on from the same potentials
         epsilon /= 2
         stages = [epsilon]
+    if run.error > tol and refinement != "not converged":
+        # the plan handed on: polished to tol on the last support
+        with _Kernel.on_support(support, threads) as kernel:
+            run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter)
+        f, g, iterations = run.f, run.g, iterations + run.iterations
+        rounds.append(
+            {
+                "epsilon": float(epsilon),
+                "edges": len(support.rows),
+                "iterations": run.iterations,
+                "marginal_error": run.error,
+            }
+        )
+        values = np.exp((f[support.rows] + g[support.columns] - support.costs) / epsilon)
+    upper = feasible_plan_cost(x, y, a, b, support, values)
+    if _relative_gap(upper, lower) > max_gap:  # the polished potentials may bound tighter
+        lower = max(lower, _certificate(x, y, a, b, g).lower_bound)
+    gap = _relative_gap(upper, lower)
+    converged = run.error <= tol
     row_error = np.abs(np.bincount(support.rows, values, n) - a).sum()
     column_error = np.abs(np.bincount(support.columns, values, m) - b).sum()
     plan = sparse.csr_matrix(
@@ -239,10 +323,15 @@ def feasible_plan_cost(x, y, a, b, support: Support, values: np.ndarray) -> floa
     """The cost of a plan meeting a and b exactly, made from ``values`` on ``support``.
 
     Rows, then columns, are scaled down to at most their marginals (Altschuler
-    et al. 2017); the mass still missing on each side is sent along the
-    north-west corner of the deficits sorted on one Z-order curve, whose edges
-    join near points (a rank-one correction would send it across the cloud).
-    An upper bound on the optimum over all pairs.
+    et al. 2017); the mass still missing on each side (the deficits) is sent
+    by the cheaper of two plans: the north-west corner of the deficits sorted
+    on one Z-order curve, and the exact transport between the deficits'
+    voxel clusters (:func:`_clustered_deficit_cost`). Sinkhorn's marginal
+    error sits in its slowest, widest modes, so the deficits of one region
+    must go to another: the clustered plan sends them there, where the
+    Z-order corner went back and forth along the curve (measured on a
+    9,196 × 12,237 synthetic segment at marginal error 1e-2: 1.23 against a
+    lower bound of 0.54). An upper bound on the optimum over all pairs.
     """
     n, m = support.shape
     rows, columns = support.rows, support.columns
@@ -255,22 +344,102 @@ def feasible_plan_cost(x, y, a, b, support: Support, values: np.ndarray) -> floa
     cost = float(np.sum(scaled * support.costs))
     short_p, short_q = np.flatnonzero(deficit_a > 0), np.flatnonzero(deficit_b > 0)
     if len(short_p) and len(short_q):
-        corner_p, corner_q, masses = morton_north_west_corner(
-            x[short_p], y[short_q], deficit_a[short_p], deficit_b[short_q]
-        )
-        moved = np.sum((x[short_p[corner_p]] - y[short_q[corner_q]]) ** 2, axis=1)
-        cost += float(np.sum(masses * moved))
+        x_short, y_short = x[short_p], y[short_q]
+        mass_p, mass_q = deficit_a[short_p], deficit_b[short_q]
+        corner_p, corner_q, masses = morton_north_west_corner(x_short, y_short, mass_p, mass_q)
+        moved = np.sum((x_short[corner_p] - y_short[corner_q]) ** 2, axis=1)
+        corner = float(np.sum(masses * moved))
+        cost += min(corner, _clustered_deficit_cost(x_short, y_short, mass_p, mass_q))
     return cost
 
 
-def _with_edges(support: Support, pairs: np.ndarray, x, y) -> Support:
-    """``support`` with the (i, j) ``pairs`` it lacks, still sorted by (i, j)."""
-    m = support.shape[1]
-    keys = support.rows * m + support.columns
-    fresh = np.setdiff1d(pairs[:, 0] * m + pairs[:, 1], keys)
-    if len(fresh) == 0:
-        return support
-    keys = np.union1d(keys, fresh)
-    rows, columns = keys // m, keys % m
-    costs = np.sum((x[rows] - y[columns]) ** 2, axis=1)
-    return Support(rows, columns, costs, support.shape, support.knn_edges, support.added_edges)
+DEFICIT_CLUSTERS = 1000  # voxel clusters a side for the deficits' transport, at most
+
+
+def _clustered_deficit_cost(x, y, mass_p, mass_q) -> float:
+    """The cost of sending ``mass_p`` on x to ``mass_q`` on y by an exact plan between clusters.
+
+    Between clusters I and J the mass F_IJ of the exact coarse plan is spread
+    in proportion to the points' masses; the cost of such a product plan is
+    exactly E|x − c|² + E|y − c|² − 2⟨E(x − c), E(y − c)⟩ (masses within I
+    and J, any centre c), so the coarse problem's cost matrix is exact and
+    its optimum is the plan's cost.
+    """
+    import ot
+
+    from otmorph.transport._coarse_guide import voxel_clusters
+
+    centre = (np.sum(mass_p[:, None] * x, axis=0) + np.sum(mass_q[:, None] * y, axis=0)) / (
+        mass_p.sum() + mass_q.sum()
+    )
+    x, y = x - centre, y - centre
+    sides = []
+    for points, masses in ((x, mass_p), (y, mass_q)):
+        labels, means, weights = voxel_clusters(points, masses, DEFICIT_CLUSTERS)
+        spread = np.bincount(labels, masses * np.sum(points**2, axis=1), len(weights)) / weights
+        sides.append((means, weights, spread))
+    (means_p, weights_p, spread_p), (means_q, weights_q, spread_q) = sides
+    cross = sum(np.outer(means_p[:, axis], means_q[:, axis]) for axis in range(x.shape[1]))
+    costs = np.maximum(spread_p[:, None] + spread_q[None, :] - 2 * cross, 0.0)
+    weights_q = weights_q * (weights_p.sum() / weights_q.sum())
+    plan = ot.emd(weights_p, weights_q, costs, numItermax=10**9)
+    return float(np.sum(plan * costs))
+
+
+def _relative_gap(upper: float, lower: float) -> float:
+    """(upper − lower) / upper, 0 for a zero-cost plan."""
+    return max(0.0, (upper - lower) / upper) if upper > 0 else 0.0
+
+
+@dataclass(frozen=True)
+class _Certificate:
+    lower_bound: float
+    pairs: tuple[np.ndarray, np.ndarray]  # (rows, columns): each point's least reduced cost
+
+
+def _certificate(x, y, a, b, g) -> _Certificate:
+    """The double c-transform bound of ``g`` and the pairs that reach each transform's minimum.
+
+    As :func:`squared_euclidean_lower_bound`; the minimisers come with it at no
+    cost and are the pairs that pricing over all pairs would add.
+    """
+    f_transform, nearest_q = c_transform(x, y, g, detrend=True, with_nearest=True)
+    g_transform, nearest_p = c_transform(y, x, f_transform, detrend=True, with_nearest=True)
+    lower = float(np.sum(a * f_transform) + np.sum(b * g_transform))  # no BLAS: see _sinkhorn
+    rows = np.concatenate([np.arange(len(x)), nearest_p])
+    columns = np.concatenate([nearest_q, np.arange(len(y))])
+    return _Certificate(lower, (rows, columns))
+
+
+def _local_violations(x, y, f, g, support: Support, values, slack):
+    """Pairs of reduced cost below −``slack`` among the near neighbours of each point's image.
+
+    A point's image is where the plan ``values`` sends its mass on average;
+    its ``LOCAL_NEIGHBOURS`` nearest points of the other cloud are tried. Plain
+    3-d k-d tree queries: a fraction of the lifted query over all pairs, which
+    only the certificate needs.
+    """
+    n, m = support.shape
+    rows, columns = support.rows, support.columns
+    row_mass = np.maximum(np.bincount(rows, values, n), 1e-300)
+    column_mass = np.maximum(np.bincount(columns, values, m), 1e-300)
+    images_x = (
+        np.column_stack(
+            [np.bincount(rows, values * y[columns, axis], n) for axis in range(y.shape[1])]
+        )
+        / row_mass[:, None]
+    )
+    images_y = (
+        np.column_stack(
+            [np.bincount(columns, values * x[rows, axis], m) for axis in range(x.shape[1])]
+        )
+        / column_mass[:, None]
+    )
+    count_q, count_p = min(LOCAL_NEIGHBOURS, m), min(LOCAL_NEIGHBOURS, n)
+    _, near_q = cKDTree(y).query(images_x, k=count_q, workers=-1)
+    _, near_p = cKDTree(x).query(images_y, k=count_p, workers=-1)
+    pair_rows = np.concatenate([np.repeat(np.arange(n), count_q), np.reshape(near_p, -1)])
+    pair_columns = np.concatenate([np.reshape(near_q, -1), np.repeat(np.arange(m), count_p)])
+    reduced = np.sum((x[pair_rows] - y[pair_columns]) ** 2, axis=1) - f[pair_rows] - g[pair_columns]
+    below = reduced < -slack
+    return pair_rows[below], pair_columns[below]
