@@ -178,19 +178,10 @@ def priced_sinkhorn(
     while True:  # one ε level
         priced_rounds = 0
         while True:  # pricing rounds at this ε
-            with _Kernel.on_support(support, threads) as kernel:
-                run = _run_stages(kernel, a, b, f, g, stages, pricing_tol, max_iter)
+            run, values = _logged_run(support, a, b, f, g, stages, pricing_tol, max_iter, threads)
             f, g, iterations = run.f, run.g, iterations + run.iterations
+            rounds.append(run.record)
             stages = [epsilon]  # later runs start warm
-            values = np.exp((f[support.rows] + g[support.columns] - support.costs) / epsilon)
-            rounds.append(
-                {
-                    "epsilon": float(epsilon),
-                    "edges": len(support.rows),
-                    "iterations": run.iterations,
-                    "marginal_error": run.error,
-                }
-            )
             if run.error > pricing_tol:
                 refinement = "not converged"
                 upper = feasible_plan_cost(x, y, a, b, support, values)
@@ -237,18 +228,9 @@ def priced_sinkhorn(
             # At pricing_tol the marginal error sits in the slowest, widest modes, and
             # repairing it can cost twice the optimum (synthetic segments); on a support
             # still lacking pairs the polish itself is slow (16k iterations, tomato4d).
-            with _Kernel.on_support(support, threads) as kernel:
-                run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter)
+            run, values = _logged_run(support, a, b, f, g, stages, tol, max_iter, threads)
             f, g, iterations = run.f, run.g, iterations + run.iterations
-            values = np.exp((f[support.rows] + g[support.columns] - support.costs) / epsilon)
-            rounds.append(
-                {
-                    "epsilon": float(epsilon),
-                    "edges": len(support.rows),
-                    "iterations": run.iterations,
-                    "marginal_error": run.error,
-                }
-            )
+            rounds.append(run.record)
             if run.error > tol:
                 refinement = "not converged"
                 break
@@ -271,18 +253,9 @@ def priced_sinkhorn(
         stages = [epsilon]
     if run.error > tol and refinement != "not converged":
         # the plan handed on: polished to tol on the last support
-        with _Kernel.on_support(support, threads) as kernel:
-            run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter)
+        run, values = _logged_run(support, a, b, f, g, stages, tol, max_iter, threads)
         f, g, iterations = run.f, run.g, iterations + run.iterations
-        rounds.append(
-            {
-                "epsilon": float(epsilon),
-                "edges": len(support.rows),
-                "iterations": run.iterations,
-                "marginal_error": run.error,
-            }
-        )
-        values = np.exp((f[support.rows] + g[support.columns] - support.costs) / epsilon)
+        rounds.append(run.record)
     upper = feasible_plan_cost(x, y, a, b, support, values)
     if _relative_gap(upper, lower) > max_gap:  # the polished potentials may bound tighter
         lower = max(lower, _certificate(x, y, a, b, g).lower_bound)
@@ -389,6 +362,30 @@ def _clustered_deficit_cost(x, y, mass_p, mass_q) -> float:
 def _relative_gap(upper: float, lower: float) -> float:
     """(upper − lower) / upper, 0 for a zero-cost plan."""
     return max(0.0, (upper - lower) / upper) if upper > 0 else 0.0
+
+
+@dataclass(frozen=True)
+class _LoggedRun:
+    f: np.ndarray
+    g: np.ndarray
+    iterations: int
+    error: float
+    record: dict  # what the round log keeps of it
+
+
+def _logged_run(support, a, b, f, g, stages, tol, max_iter, threads):
+    """Sinkhorn on ``support`` from (f, g) through ``stages`` to ``tol``; the run and its plan."""
+    with _Kernel.on_support(support, threads) as kernel:
+        run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter)
+    epsilon = stages[-1]
+    values = np.exp((run.f[support.rows] + run.g[support.columns] - support.costs) / epsilon)
+    record = {
+        "epsilon": float(epsilon),
+        "edges": len(support.rows),
+        "iterations": run.iterations,
+        "marginal_error": run.error,
+    }
+    return _LoggedRun(run.f, run.g, run.iterations, run.error, record), values
 
 
 @dataclass(frozen=True)
