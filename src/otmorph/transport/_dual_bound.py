@@ -20,6 +20,14 @@ from scipy.spatial import cKDTree
 
 from otmorph.transport._support import sorted_unique
 
+# a pair enters a support when its reduced cost is below −this × the plan's cost
+PRICING_TOLERANCE = 1e-12
+
+
+def relative_gap(upper: float, lower: float) -> float:
+    """(upper − lower) / upper of a certificate, 0 for a zero-cost plan; ≥ 0 up to rounding."""
+    return max(0.0, (upper - lower) / upper) if upper > 0 else 0.0
+
 
 def squared_euclidean_lower_bound(
     x: np.ndarray,

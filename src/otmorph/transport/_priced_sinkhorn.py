@@ -53,13 +53,11 @@ from scipy import sparse
 from scipy.spatial import cKDTree
 
 from otmorph.transport._cloud_problem import cloud_problem
-from otmorph.transport._dual_bound import c_transform
+from otmorph.transport._dual_bound import PRICING_TOLERANCE, c_transform, relative_gap
 from otmorph.transport._sinkhorn import _epsilon_stages, _Kernel, _run_stages
 from otmorph.transport._support import Support, morton_north_west_corner, with_pairs
 
 MAX_PRICING_ROUNDS = 16
-# a pair enters the support when its reduced cost is below −this × the plan's cost
-PRICING_TOLERANCE = 1e-12
 LOCAL_NEIGHBOURS = 8  # points of the other cloud tried around each point's image
 # pricing stops when a round adds no more than this share of the support's edges
 SETTLED_SHARE = 1e-2
@@ -202,7 +200,7 @@ def priced_sinkhorn(
             upper = feasible_plan_cost(x, y, a, b, support, values)
             certificate = _certificate(x, y, a, b, g)
             lower = max(lower, certificate.lower_bound)
-            gap = _relative_gap(upper, lower)
+            gap = relative_gap(upper, lower)
             rounds[-1].update(lower_bound=lower, upper_bound=upper)
             if gap > max_gap:
                 if priced_rounds >= max_rounds:
@@ -235,9 +233,9 @@ def priced_sinkhorn(
                 refinement = "not converged"
                 break
             upper = feasible_plan_cost(x, y, a, b, support, values)
-            if _relative_gap(upper, lower) > max_gap:  # else the bound in hand suffices
+            if relative_gap(upper, lower) > max_gap:  # else the bound in hand suffices
                 lower = max(lower, _certificate(x, y, a, b, g).lower_bound)
-            gap = _relative_gap(upper, lower)
+            gap = relative_gap(upper, lower)
             rounds[-1].update(lower_bound=lower, upper_bound=upper)
             if gap <= max_gap:
                 refinement = "within max_gap"
@@ -257,9 +255,9 @@ def priced_sinkhorn(
         f, g, iterations = run.f, run.g, iterations + run.iterations
         rounds.append(run.record)
     upper = feasible_plan_cost(x, y, a, b, support, values)
-    if _relative_gap(upper, lower) > max_gap:  # the polished potentials may bound tighter
+    if relative_gap(upper, lower) > max_gap:  # the polished potentials may bound tighter
         lower = max(lower, _certificate(x, y, a, b, g).lower_bound)
-    gap = _relative_gap(upper, lower)
+    gap = relative_gap(upper, lower)
     converged = run.error <= tol
     row_error = np.abs(np.bincount(support.rows, values, n) - a).sum()
     column_error = np.abs(np.bincount(support.columns, values, m) - b).sum()
@@ -357,11 +355,6 @@ def _clustered_deficit_cost(x, y, mass_p, mass_q) -> float:
     weights_q = weights_q * (weights_p.sum() / weights_q.sum())
     plan = ot.emd(weights_p, weights_q, costs, numItermax=10**9)
     return float(np.sum(plan * costs))
-
-
-def _relative_gap(upper: float, lower: float) -> float:
-    """(upper − lower) / upper, 0 for a zero-cost plan."""
-    return max(0.0, (upper - lower) / upper) if upper > 0 else 0.0
 
 
 @dataclass(frozen=True)

@@ -39,13 +39,16 @@ import numpy as np
 from scipy import sparse
 
 from otmorph.transport._cloud_problem import InfeasibleSupportError, cloud_problem
-from otmorph.transport._dual_bound import squared_euclidean_lower_bound, violated_edges
+from otmorph.transport._dual_bound import (
+    PRICING_TOLERANCE,
+    relative_gap,
+    squared_euclidean_lower_bound,
+    violated_edges,
+)
 from otmorph.transport._support import Support, with_pairs
 
 _ITERATION_LIMIT = 10**12  # POT's default (1e5) silently stops early from ~10k points
 MAX_ROUNDS = 16  # solves per problem at most, pricing rounds included
-# a pair enters the support when its reduced cost is below −this × the plan's cost
-PRICING_TOLERANCE = 1e-12
 
 
 @dataclass(frozen=True)
@@ -135,7 +138,7 @@ def sparse_network_simplex(
         value, bound = solved.value, None
         if cost == "sqeuclidean":
             bound = squared_euclidean_lower_bound(problem.x, problem.y, a, b, solved.potential_y)
-        gap = None if bound is None else _relative_gap(value, bound)
+        gap = None if bound is None else relative_gap(value, bound)
         rounds.append({"edges": len(support.rows), "cost": value, "lower_bound": bound, "gap": gap})
         if gap is None or max_gap is None:
             refinement = "not refined"
@@ -227,8 +230,3 @@ def _solve_on_support(rows, columns, costs, a, b, n, m) -> _SupportSolution:
         np.asarray(log["v"], dtype=np.float64),
         int(log["result_code"]),
     )
-
-
-def _relative_gap(value: float, bound: float) -> float:
-    """(value − bound) / value, 0 for a zero-cost plan; ≥ 0 up to rounding."""
-    return max(0.0, (value - bound) / value) if value > 0 else 0.0
