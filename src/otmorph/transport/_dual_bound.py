@@ -15,6 +15,8 @@ neighbour query in a lifted space: |x − y_j|² − g_j = |(x, 0) − (y_j,
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -58,9 +60,38 @@ def squared_euclidean_lower_bound(
     potential_y = np.asarray(potential_y, dtype=np.float64)
     if potential_y.shape != (len(y),):
         raise ValueError(f"potential_y: expected shape ({len(y)},), received {potential_y.shape}")
-    potential_x = c_transform(x, y, potential_y, detrend)
-    potential_y = c_transform(y, x, potential_x, detrend)
-    return float(np.sum(a * potential_x) + np.sum(b * potential_y))  # no BLAS: see _sinkhorn
+    return certificate(x, y, a, b, potential_y, detrend).lower_bound
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """The double c-transform bound of a potential, with the pairs that reach it.
+
+    Attributes
+    ----------
+    lower_bound : float
+        Σ a_i f_i + Σ b_j g'_j, f = g^c, g' = f^c (see
+        :func:`squared_euclidean_lower_bound`).
+    rows, columns : (n + m,) int64
+        Each point's partner at its transform's minimum: (i, argmin_j) for every
+        i, then (argmin_i, j) for every j. Pricing over all pairs needs no more.
+    """
+
+    lower_bound: float
+    rows: np.ndarray
+    columns: np.ndarray
+
+
+def certificate(x, y, a, b, potential_y, detrend: bool = False) -> Certificate:
+    """:func:`squared_euclidean_lower_bound`, keeping the minimisers of its two transforms."""
+    potential_x, nearest_q = c_transform(x, y, potential_y, detrend, with_nearest=True)
+    potential_y, nearest_p = c_transform(y, x, potential_x, detrend, with_nearest=True)
+    bound = float(np.sum(a * potential_x) + np.sum(b * potential_y))  # no BLAS: see _sinkhorn
+    return Certificate(
+        bound,
+        np.concatenate([np.arange(len(x)), nearest_p]),
+        np.concatenate([nearest_q, np.arange(len(y))]),
+    )
 
 
 def violated_edges(

@@ -53,7 +53,7 @@ from scipy import sparse
 from scipy.spatial import cKDTree
 
 from otmorph.transport._cloud_problem import cloud_problem
-from otmorph.transport._dual_bound import PRICING_TOLERANCE, c_transform, relative_gap
+from otmorph.transport._dual_bound import PRICING_TOLERANCE, certificate, relative_gap
 from otmorph.transport._sinkhorn import _epsilon_stages, _Kernel, _run_stages
 from otmorph.transport._support import Support, morton_north_west_corner, with_pairs
 
@@ -198,8 +198,8 @@ def priced_sinkhorn(
             # settled locally (or no rounds left): certify over all pairs, which prices
             # over all pairs too
             upper = feasible_plan_cost(x, y, a, b, support, values)
-            certificate = _certificate(x, y, a, b, g)
-            lower = max(lower, certificate.lower_bound)
+            bound = certificate(x, y, a, b, g, detrend=True)
+            lower = max(lower, bound.lower_bound)
             gap = relative_gap(upper, lower)
             rounds[-1].update(lower_bound=lower, upper_bound=upper)
             if gap > max_gap:
@@ -207,12 +207,10 @@ def priced_sinkhorn(
                     refinement = "stopped at max_rounds" if max_rounds else "not refined"
                     break
                 # the certificate's minimisers are the globally least reduced-cost pairs
-                pairs = certificate.pairs
-                reduced = (
-                    np.sum((x[pairs[0]] - y[pairs[1]]) ** 2, axis=1) - f[pairs[0]] - g[pairs[1]]
-                )
+                rows, columns = bound.rows, bound.columns
+                reduced = np.sum((x[rows] - y[columns]) ** 2, axis=1) - f[rows] - g[columns]
                 below = reduced < -slack
-                grown = with_pairs(support, pairs[0][below], pairs[1][below], x, y)
+                grown = with_pairs(support, rows[below], columns[below], x, y)
                 added = len(grown.rows) - len(support.rows)
                 rounds[-1]["priced"] = added
                 priced_rounds += 1
@@ -234,7 +232,7 @@ def priced_sinkhorn(
                 break
             upper = feasible_plan_cost(x, y, a, b, support, values)
             if relative_gap(upper, lower) > max_gap:  # else the bound in hand suffices
-                lower = max(lower, _certificate(x, y, a, b, g).lower_bound)
+                lower = max(lower, certificate(x, y, a, b, g, detrend=True).lower_bound)
             gap = relative_gap(upper, lower)
             rounds[-1].update(lower_bound=lower, upper_bound=upper)
             if gap <= max_gap:
@@ -256,7 +254,7 @@ def priced_sinkhorn(
         rounds.append(run.record)
     upper = feasible_plan_cost(x, y, a, b, support, values)
     if relative_gap(upper, lower) > max_gap:  # the polished potentials may bound tighter
-        lower = max(lower, _certificate(x, y, a, b, g).lower_bound)
+        lower = max(lower, certificate(x, y, a, b, g, detrend=True).lower_bound)
     gap = relative_gap(upper, lower)
     converged = run.error <= tol
     row_error = np.abs(np.bincount(support.rows, values, n) - a).sum()
@@ -379,26 +377,6 @@ def _logged_run(support, a, b, f, g, stages, tol, max_iter, threads):
         "marginal_error": run.error,
     }
     return _LoggedRun(run.f, run.g, run.iterations, run.error, record), values
-
-
-@dataclass(frozen=True)
-class _Certificate:
-    lower_bound: float
-    pairs: tuple[np.ndarray, np.ndarray]  # (rows, columns): each point's least reduced cost
-
-
-def _certificate(x, y, a, b, g) -> _Certificate:
-    """The double c-transform bound of ``g`` and the pairs that reach each transform's minimum.
-
-    As :func:`squared_euclidean_lower_bound`; the minimisers come with it at no
-    cost and are the pairs that pricing over all pairs would add.
-    """
-    f_transform, nearest_q = c_transform(x, y, g, detrend=True, with_nearest=True)
-    g_transform, nearest_p = c_transform(y, x, f_transform, detrend=True, with_nearest=True)
-    lower = float(np.sum(a * f_transform) + np.sum(b * g_transform))  # no BLAS: see _sinkhorn
-    rows = np.concatenate([np.arange(len(x)), nearest_p])
-    columns = np.concatenate([nearest_q, np.arange(len(y))])
-    return _Certificate(lower, (rows, columns))
 
 
 def _local_violations(x, y, f, g, support: Support, values, slack):
