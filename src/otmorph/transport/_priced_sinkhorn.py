@@ -173,6 +173,7 @@ def priced_sinkhorn(
     rounds, levels, iterations, lower = [], [], 0, -np.inf
     refinement = "not refined"
     x, y = problem.x, problem.y
+    trees = None  # the clouds' k-d trees for local pricing, built when first needed
     while True:  # one ε level
         priced_rounds = 0
         while True:  # pricing rounds at this ε
@@ -187,7 +188,8 @@ def priced_sinkhorn(
             slack = PRICING_TOLERANCE * float(np.sum(values * support.costs))
             if priced_rounds < max_rounds:
                 # local pricing first: the pairs near where each point's mass goes now
-                local = _local_violations(x, y, f, g, support, values, slack)
+                trees = trees or (cKDTree(x), cKDTree(y))
+                local = _local_violations(x, y, trees, f, g, support, values, slack)
                 grown = with_pairs(support, *local, x, y)
                 added = len(grown.rows) - len(support.rows)
                 if added > SETTLED_SHARE * len(support.rows):
@@ -379,11 +381,12 @@ def _logged_run(support, a, b, f, g, stages, tol, max_iter, threads):
     return _LoggedRun(run.f, run.g, run.iterations, run.error, record), values
 
 
-def _local_violations(x, y, f, g, support: Support, values, slack):
+def _local_violations(x, y, trees, f, g, support: Support, values, slack):
     """Pairs of reduced cost below −``slack`` among the near neighbours of each point's image.
 
     A point's image is where the plan ``values`` sends its mass on average;
-    its ``LOCAL_NEIGHBOURS`` nearest points of the other cloud are tried. Plain
+    its ``LOCAL_NEIGHBOURS`` nearest points of the other cloud are tried, in
+    ``trees`` (x's and y's, built once a solve). Plain
     3-d k-d tree queries: a fraction of the lifted query over all pairs, which
     only the certificate needs.
     """
@@ -404,8 +407,9 @@ def _local_violations(x, y, f, g, support: Support, values, slack):
         / column_mass[:, None]
     )
     count_q, count_p = min(LOCAL_NEIGHBOURS, m), min(LOCAL_NEIGHBOURS, n)
-    _, near_q = cKDTree(y).query(images_x, k=count_q, workers=-1)
-    _, near_p = cKDTree(x).query(images_y, k=count_p, workers=-1)
+    tree_x, tree_y = trees
+    _, near_q = tree_y.query(images_x, k=count_q, workers=-1)
+    _, near_p = tree_x.query(images_y, k=count_p, workers=-1)
     pair_rows = np.concatenate([np.repeat(np.arange(n), count_q), np.reshape(near_p, -1)])
     pair_columns = np.concatenate([np.reshape(near_q, -1), np.repeat(np.arange(m), count_p)])
     reduced = np.sum((x[pair_rows] - y[pair_columns]) ** 2, axis=1) - f[pair_rows] - g[pair_columns]
