@@ -48,8 +48,8 @@ class CoarseTransport:
     centres_y : (c', d) float64
         Mass-weighted centroids of the clusters.
     potential_x : (c,) float64
-    potential_y : (c',) float64
-        The coarse problem's optimal duals: u_I + v_J ≤ |x_I − y_J|², tight on the plan.
+        The coarse problem's optimal dual on P's clusters (u of u_I + v_J ≤
+        |x_I − y_J|², tight on the plan); Q's side follows from it by a c-transform.
     barycentres : (c, d) float64
         Where each cluster of P sends its mass on average.
     spread : float
@@ -61,7 +61,6 @@ class CoarseTransport:
     centres_x: np.ndarray
     centres_y: np.ndarray
     potential_x: np.ndarray
-    potential_y: np.ndarray
     barycentres: np.ndarray
     spread: float
 
@@ -118,7 +117,6 @@ def coarse_transport(
         centres_x,
         centres_y,
         np.asarray(log["u"], dtype=np.float64),
-        np.asarray(log["v"], dtype=np.float64),
         (plan @ centres_y) / weights_x[:, None],
         float(max(spread_x, spread_y)),
     )
