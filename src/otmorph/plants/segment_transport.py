@@ -194,6 +194,8 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
         "guide": settings.guide,
         "coarse_clusters": settings.coarse_clusters,
     }
+    # and the same Sinkhorn iterations for both entropic solvers
+    entropic = {"tol": settings.tolerance, "max_iter": settings.max_iterations, "threads": threads}
     if settings.solver == "network_simplex":
         result = sparse_network_simplex(moved, y, max_gap=settings.max_gap, **support)
         record.update(result.diagnostics)
@@ -210,9 +212,7 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
             moved,
             y,
             epsilon_factor=settings.pricing_epsilon_factor,
-            tol=settings.tolerance,
-            max_iter=settings.max_iterations,
-            threads=threads,
+            **entropic,
             **support,
             # null: the solver's own target (2 %); it always prices
             **({} if settings.max_gap is None else {"max_gap": settings.max_gap}),
@@ -237,10 +237,8 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
             moved,
             y,
             epsilon_factor=settings.epsilon_factor,
-            tol=settings.tolerance,
-            max_iter=settings.max_iterations,
-            threads=threads,
             warn=False,  # problems run on threads; the stage logs the message
+            **entropic,
             **support,
         )
         record.update(
