@@ -126,3 +126,19 @@ def test_bad_settings_are_refused_by_name(rng):
         priced_sinkhorn(x, y, pricing_tol=0)
     with pytest.raises(ValueError, match="max_rounds"):
         priced_sinkhorn(x, y, max_rounds=-1)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_the_first_epsilon_is_small_enough_for_the_gap_asked_for(rng, case):
+    """ε from max_gap and the coarse cost: the gap is met at the first ε, and looser is faster."""
+    x, y = CASES[case](rng, 700, 900)
+    optimum = ot.emd2(np.full(700, 1 / 700), np.full(900, 1 / 900), ot.dist(x, y))
+    first = {}
+    for max_gap in (0.05, 0.02, 0.01):
+        result = priced_sinkhorn(x, y, max_gap=max_gap, coarse_clusters=200)
+        levels = result.diagnostics["epsilon_levels"]
+        assert len(levels) == 1, levels  # no halving was needed
+        assert result.diagnostics["optimality_gap"] <= max_gap
+        assert result.diagnostics["lower_bound"] <= optimum * (1 + 1e-9)
+        first[max_gap] = levels[0]["epsilon"]
+    assert first[0.05] > first[0.02] > first[0.01]

@@ -142,3 +142,43 @@ def test_threads_do_not_change_the_result(rng, monkeypatch):
     np.testing.assert_array_equal(alone.plan.toarray(), threaded.plan.toarray())
     with pytest.raises(ValueError, match="threads"):
         sparse_sinkhorn(x, y, threads=0)
+
+
+def test_the_taylor_relaxation_is_the_power_near_one_and_the_power_beyond(rng):
+    from otmorph.transport._sinkhorn import TAYLOR_STEP, _scaling_update
+
+    scaling = rng.uniform(0.5, 2.0, 4000)
+    marginal = np.full(4000, 1 / 4000)
+    steps = np.concatenate([rng.uniform(-TAYLOR_STEP, TAYLOR_STEP, 2000), [0.0] * 10])
+    steps = np.concatenate([steps, rng.uniform(0.2, 3.0, 1990) * rng.choice([-0.3, 1.0], 1990)])
+    product = marginal / (scaling * (1 + steps))  # a / (K v) = u (1 + δ)
+    for omega in (1.3, 1.9, 1.99):
+        power = _scaling_update(scaling, marginal, product, omega)
+        series = _scaling_update(scaling, marginal, product, omega, taylor=True)
+        near = np.abs(steps) <= TAYLOR_STEP
+        assert np.max(np.abs(series[near] / power[near] - 1)) < 1e-4
+        assert np.array_equal(series[~near], power[~near])
+        # the fixed point is kept exactly: a scaling that fits its marginal stays
+        assert np.allclose(series[steps == 0], scaling[steps == 0], rtol=1e-14, atol=0)
+        assert (series > 0).all()
+
+
+def test_the_taylor_relaxation_converges_to_the_same_plan(rng):
+    from otmorph.transport._sinkhorn import _Kernel, _run_stages
+
+    x = rng.normal(size=(600, 3))
+    y = x * 1.3 + rng.normal(0, 0.05, size=(600, 3)) + 0.4
+    support = knn_support(x, y, k=15)
+    a, b = np.full(600, 1 / 600), np.full(600, 1 / 600)
+    epsilon = 0.05 * float(np.median(support.costs))
+    plans = {}
+    for taylor in (False, True):
+        with _Kernel.on_support(support, 1) as kernel:
+            run = _run_stages(
+                kernel, a, b, np.zeros(600), np.zeros(600), [epsilon], 1e-5, 50000, taylor
+            )
+        assert run.error <= 1e-5 and run.stages[-1]["relaxation"] > 1.0
+        plans[taylor] = np.exp(
+            (run.f[support.rows] + run.g[support.columns] - support.costs) / epsilon
+        )
+    assert np.abs(plans[True] - plans[False]).sum() < 1e-4

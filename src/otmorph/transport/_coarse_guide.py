@@ -55,6 +55,12 @@ class CoarseTransport:
     spread : float
         Mean squared distance of the points to their clusters' centroids (both
         clouds): the scale below which the coarse duals say nothing.
+    cost : float
+        The coarse problem's optimum Σ F_IJ |x_I − y_J|²: an estimate of the
+        points' optimum, not a bound either way (two clusters of one cloud
+        against one of an identical cloud cost more than the points' 0). On
+        tomato4d days 1 → 3 (1000 clusters) 173.18 against an optimum in
+        [171.1, 173.3].
     """
 
     labels_x: np.ndarray
@@ -63,6 +69,7 @@ class CoarseTransport:
     potential_x: np.ndarray
     barycentres: np.ndarray
     spread: float
+    cost: float
 
     def target_potential(self, y: np.ndarray) -> np.ndarray:
         """A potential on Q's points ``y`` (m, d): the c-transform of the coarse dual on P.
@@ -119,6 +126,7 @@ def coarse_transport(
         np.asarray(log["u"], dtype=np.float64),
         (plan @ centres_y) / weights_x[:, None],
         float(max(spread_x, spread_y)),
+        float(log["cost"]),
     )
 
 

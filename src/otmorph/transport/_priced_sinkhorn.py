@@ -15,18 +15,24 @@ So this route (multiscale Sinkhorn with Schmitzer's shielding):
    below the spread remain (50k → 180k tomato4d points: 150 iterations to
    1e-2 instead of 1,190 through 9 stages);
 3. sparse Sinkhorn (:mod:`otmorph.transport._sinkhorn`) to the marginal
-   error ``pricing_tol`` at ε = ``epsilon_factor`` × the median edge cost;
+   error ``pricing_tol`` at the ε the gap asks for: the certified gap of a
+   plan at ε is about d ε per unit mass on d-dimensional clouds, so ε =
+   ``max_gap`` × the coarse optimum / (4 × the mass), kept between
+   ``epsilon_factor`` × the median edge cost and a sixteenth of that
+   (50k → 180k tomato4d points: ε 0.87 instead of 2.11, one ε level
+   instead of two, 62 → 34 s);
 4. local pricing: around each point's image under the current plan, its
    ``LOCAL_NEIGHBOURS`` nearest points of the other cloud are tried (plain
    k-d tree queries) and the pairs of negative reduced cost C_ij − f_i − g_j
    join the support; Sinkhorn goes on warm while a round adds more than 1 %
    of the edges;
-5. the certificate (below), whose two c-transforms also give every point's
-   globally least reduced-cost partner: those pricing below zero join the
-   support (global pricing). Within ``max_gap`` the level ends; a global
-   round adding more than 1 % of the edges goes back to 3; else what is
-   left is the entropic blur, and ε is halved (at most 4 times), warm;
-6. a last run to the marginal error ``tol``, its plan certified again.
+5. settled locally, a run on to the marginal error ``tol`` (the plan handed
+   on), then the certificate (below), whose two c-transforms also give
+   every point's globally least reduced-cost partner: those pricing below
+   zero join the support (global pricing). Within ``max_gap`` the solve
+   ends; a global round adding more than 1 % of the edges goes back to 3;
+   else what is left is the entropic blur, and ε is halved (not below the
+   sixteenth), warm.
 
 The certificate. Lower bound: the double c-transform bound of g
 (:func:`squared_euclidean_lower_bound`), valid over *all* pairs; the best
@@ -61,7 +67,12 @@ MAX_PRICING_ROUNDS = 16
 LOCAL_NEIGHBOURS = 8  # points of the other cloud tried around each point's image
 # pricing stops when a round adds no more than this share of the support's edges
 SETTLED_SHARE = 1e-2
-MAX_HALVINGS = 4  # ε is halved at most this often while the certified gap exceeds max_gap
+# ε is halved while the certified gap exceeds max_gap, down to the first ε / 2**this
+MAX_HALVINGS = 4
+# The certified gap of a plan at ε, per unit mass, is about d ε on d-dimensional clouds: the
+# entropic plan spreads each point's mass by ε / 2 a direction, and the lower bound from its
+# potentials falls short by as much. 4 leaves a margin above surfaces (2) and volumes (3).
+GAP_PER_EPSILON = 4.0
 
 
 @dataclass(frozen=True)
@@ -125,15 +136,18 @@ def priced_sinkhorn(
     k : int
         Neighbours in each direction of the starting support.
     epsilon_factor : float
-        The starting ε as this multiple of the median edge cost of the starting
-        support (squared length units); halved while the gap exceeds ``max_gap``.
+        The largest ε as this multiple of the median edge cost of the starting
+        support (squared length units). ε starts at what ``max_gap`` asks for
+        (see above), at most this and at least a sixteenth of it, and is halved
+        while the gap exceeds ``max_gap``, not below the sixteenth.
     tol : float
         Marginal L1 error of the returned plan.
     pricing_tol : float
         Marginal L1 error at which each pricing round looks for missing pairs.
     max_gap : float
-        While the certified gap exceeds it, ε is halved (at most 4 times) and
-        the problem priced and solved again from the same potentials.
+        The certified gap asked for: it sets the first ε, and while the gap
+        exceeds it ε is halved and the problem priced and solved again from
+        the same potentials.
     max_rounds : int
         Pricing rounds per ε, at most; 0 solves on the starting support alone (its
         certificate then says what the support lacks).
@@ -162,6 +176,12 @@ def priced_sinkhorn(
     n, m = support.shape
     positive = support.costs[support.costs > 0]
     epsilon = epsilon_factor * float(np.median(positive)) if len(positive) else 1.0
+    smallest = epsilon / 2**MAX_HALVINGS
+    if problem.coarse is not None:
+        # ε from the gap asked for: the blur costs about GAP_PER_EPSILON ε of the gap per
+        # unit mass, and the coarse optimum estimates the cost the gap is relative to
+        wanted = max_gap * problem.coarse.cost / (GAP_PER_EPSILON * float(a.sum()))
+        epsilon = min(epsilon, max(wanted, smallest))
     stages = _epsilon_stages(float(support.costs.max()), epsilon)
     f, g = np.zeros(n), np.zeros(m)
     if problem.coarse is not None:
@@ -185,9 +205,9 @@ def priced_sinkhorn(
                 refinement = "not converged"
                 upper = feasible_plan_cost(x, y, a, b, support, values)
                 break
-            slack = PRICING_TOLERANCE * float(np.sum(values * support.costs))
             if priced_rounds < max_rounds:
                 # local pricing first: the pairs near where each point's mass goes now
+                slack = PRICING_TOLERANCE * float(np.sum(values * support.costs))
                 trees = trees or (cKDTree(x), cKDTree(y))
                 local = _local_violations(x, y, trees, f, g, support, values, slack)
                 grown = with_pairs(support, *local, x, y)
@@ -197,65 +217,52 @@ def priced_sinkhorn(
                     priced_rounds += 1
                     support = grown
                     continue
-            # settled locally (or no rounds left): certify over all pairs, which prices
-            # over all pairs too
-            upper = feasible_plan_cost(x, y, a, b, support, values)
-            bound = certificate(x, y, a, b, g, detrend=True)
-            lower = max(lower, bound.lower_bound)
-            gap = relative_gap(upper, lower)
-            rounds[-1].update(lower_bound=lower, upper_bound=upper)
-            if gap > max_gap:
-                if priced_rounds >= max_rounds:
-                    refinement = "stopped at max_rounds" if max_rounds else "not refined"
-                    break
-                # the certificate's minimisers are the globally least reduced-cost pairs
-                rows, columns = bound.rows, bound.columns
-                reduced = np.sum((x[rows] - y[columns]) ** 2, axis=1) - f[rows] - g[columns]
-                below = reduced < -slack
-                grown = with_pairs(support, rows[below], columns[below], x, y)
-                added = len(grown.rows) - len(support.rows)
-                rounds[-1]["priced"] = added
-                priced_rounds += 1
-                support = grown
-                if added > SETTLED_SHARE * len(support.rows):
-                    continue
-                refinement = "settled" if added else "no pair prices below zero"
-            else:
-                refinement = "settled"  # within max_gap, to be confirmed at tol
-            # Within max_gap or settled over all pairs: polish to tol, certify that plan.
-            # At pricing_tol the marginal error sits in the slowest, widest modes, and
-            # repairing it can cost twice the optimum (synthetic segments); on a support
-            # still lacking pairs the polish itself is slow (16k iterations, tomato4d).
+            # Settled locally (or no rounds left): polish to tol, then certify over all
+            # pairs, which prices over all pairs too. The certificate waits for the polish:
+            # at pricing_tol the marginal error sits in the slowest, widest modes, and
+            # repairing it can cost twice the optimum (synthetic segments), so a bound
+            # taken there decides nothing (50k → 180k tomato4d points: 4.3 % at 1e-2, 1.3 %
+            # after the polish, one certificate of 5 s saved).
             run, values = _logged_run(support, a, b, f, g, stages, tol, max_iter, threads)
             f, g, iterations = run.f, run.g, iterations + run.iterations
             rounds.append(run.record)
+            upper = feasible_plan_cost(x, y, a, b, support, values)
             if run.error > tol:
                 refinement = "not converged"
                 break
-            upper = feasible_plan_cost(x, y, a, b, support, values)
-            if relative_gap(upper, lower) > max_gap:  # else the bound in hand suffices
-                lower = max(lower, certificate(x, y, a, b, g, detrend=True).lower_bound)
-            gap = relative_gap(upper, lower)
+            bound = certificate(x, y, a, b, g, detrend=True)
+            lower = max(lower, bound.lower_bound)
             rounds[-1].update(lower_bound=lower, upper_bound=upper)
-            if gap <= max_gap:
+            if relative_gap(upper, lower) <= max_gap:
                 refinement = "within max_gap"
+                break
+            if priced_rounds >= max_rounds:
+                refinement = "stopped at max_rounds" if max_rounds else "not refined"
+                break
+            # the certificate's minimisers are the globally least reduced-cost pairs
+            slack = PRICING_TOLERANCE * float(np.sum(values * support.costs))
+            rows, columns = bound.rows, bound.columns
+            reduced = np.sum((x[rows] - y[columns]) ** 2, axis=1) - f[rows] - g[columns]
+            below = reduced < -slack
+            grown = with_pairs(support, rows[below], columns[below], x, y)
+            added = len(grown.rows) - len(support.rows)
+            rounds[-1]["priced"] = added
+            priced_rounds += 1
+            support = grown
+            if added > SETTLED_SHARE * len(support.rows):
+                continue
+            refinement = "settled" if added else "no pair prices below zero"
             break
         levels.append({"epsilon": float(epsilon), "lower_bound": lower, "upper_bound": upper})
         if refinement in ("within max_gap", "not converged", "not refined"):
             break
-        if len(levels) > MAX_HALVINGS:
+        if epsilon <= smallest:
             break
         # what the support lacked is priced in: the entropic blur is what remains, so halve
         # ε and go on from the same potentials
-        epsilon /= 2
+        epsilon = max(epsilon / 2, smallest)
         stages = [epsilon]
-    if run.error > tol and refinement != "not converged":
-        # the plan handed on: polished to tol on the last support
-        run, values = _logged_run(support, a, b, f, g, stages, tol, max_iter, threads)
-        f, g, iterations = run.f, run.g, iterations + run.iterations
-        rounds.append(run.record)
-    upper = feasible_plan_cost(x, y, a, b, support, values)
-    if relative_gap(upper, lower) > max_gap:  # the polished potentials may bound tighter
+    if refinement == "not converged":  # every other end certified the last potentials
         lower = max(lower, certificate(x, y, a, b, g, detrend=True).lower_bound)
     gap = relative_gap(upper, lower)
     converged = run.error <= tol
@@ -369,7 +376,7 @@ class _LoggedRun:
 def _logged_run(support, a, b, f, g, stages, tol, max_iter, threads):
     """Sinkhorn on ``support`` from (f, g) through ``stages`` to ``tol``; the run and its plan."""
     with _Kernel.on_support(support, threads) as kernel:
-        run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter)
+        run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter, taylor_relaxation=True)
     epsilon = stages[-1]
     values = np.exp((run.f[support.rows] + run.g[support.columns] - support.costs) / epsilon)
     record = {
