@@ -146,24 +146,36 @@ def test_settings_that_the_other_choices_leave_unused_are_noted(tmp_path):
     good = config["plants"]["good"]
     good["labels"] = "none"
     good["segment"] = {"root": "virtual", "k": 10}  # root: labelled scans only; k applies
-    # tolerance: the Sinkhorn solvers only, pricing_epsilon_factor: priced_sinkhorn only,
-    # max_gap: also the network simplex (the solver here)
-    good["transport"] = {"tolerance": 0.01, "pricing_epsilon_factor": 0.02, "max_gap": 0.02}
+    # tolerance: the Sinkhorn solvers and auto, pricing_epsilon_factor: priced_sinkhorn and
+    # auto, auto_points: auto only, max_gap: also the network simplex (the solver here)
+    good["transport"] = {
+        "solver": "network_simplex",
+        "tolerance": 0.01,
+        "pricing_epsilon_factor": 0.02,
+        "max_gap": 0.02,
+        "auto_points": 1000,
+    }
     (tmp_path / "c.yaml").write_text(yaml.safe_dump(config))
     result = _check_config(tmp_path)
     assert result.returncode == 0, result.stderr
     notes = [line for line in result.stdout.splitlines() if ": note: " in line]
-    assert len(notes) == 3, result.stdout
-    assert "plants.good.segment.root is set, but applies to labelled scans only" in notes[0]
-    assert (
-        "plants.good.transport.tolerance is set, but applies to sinkhorn and priced_sinkhorn only"
-        in notes[1]
-    )
-    assert (
-        "plants.good.transport.pricing_epsilon_factor is set, but applies to priced_sinkhorn only"
-        in notes[2]
-    )
-    good["transport"]["solver"] = "priced_sinkhorn"  # now all three apply
+    assert len(notes) == 4, result.stdout
+    expected = [  # in the schema's order
+        "plants.good.segment.root is set, but applies to labelled scans only",
+        "plants.good.transport.auto_points is set, but applies to auto only",
+        "plants.good.transport.tolerance is set, but applies to sinkhorn, priced_sinkhorn and "
+        "auto only",
+        "plants.good.transport.pricing_epsilon_factor is set, but applies to priced_sinkhorn "
+        "and auto only",
+    ]
+    assert all(text in note for text, note in zip(expected, notes, strict=True)), notes
+    good["transport"]["solver"] = "priced_sinkhorn"  # now all but auto_points apply
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(config))
+    result = _check_config(tmp_path)
+    notes = [line for line in result.stdout.splitlines() if ": note: " in line]
+    assert len(notes) == 2 and "segment.root" in notes[0], result.stdout
+    assert "auto_points" in notes[1]
+    good["transport"]["solver"] = "auto"  # and now every one
     (tmp_path / "c.yaml").write_text(yaml.safe_dump(config))
     result = _check_config(tmp_path)
     notes = [line for line in result.stdout.splitlines() if ": note: " in line]

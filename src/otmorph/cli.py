@@ -353,7 +353,7 @@ def _ot_solve(arguments):
 
 TRANSPORT_SETTINGS = (
     "solver", "k", "epsilon_factor", "tolerance", "max_iterations", "prealign", "guide",
-    "coarse_clusters", "pricing_epsilon_factor", "max_gap",
+    "coarse_clusters", "pricing_epsilon_factor", "max_gap", "auto_points",
 )  # fmt: skip
 
 

@@ -327,14 +327,17 @@ _APPLIES_WHEN = {
     "Unlabelled scans": lambda entry: entry["labels"] == "none",
     "Labelled scans": lambda entry: entry["labels"] != "none",
     "Sinkhorn": lambda entry: entry["transport"]["solver"] == "sinkhorn",
-    "Sinkhorn and priced_sinkhorn": lambda entry: (
-        entry["transport"]["solver"] in ("sinkhorn", "priced_sinkhorn")
+    "Sinkhorn, priced_sinkhorn and auto": lambda entry: (
+        entry["transport"]["solver"] in ("sinkhorn", "priced_sinkhorn", "auto")
     ),
     "Network simplex": lambda entry: entry["transport"]["solver"] == "network_simplex",
-    "Network simplex and priced_sinkhorn": lambda entry: (
-        entry["transport"]["solver"] in ("network_simplex", "priced_sinkhorn")
+    "Network simplex, priced_sinkhorn and auto": lambda entry: (
+        entry["transport"]["solver"] in ("network_simplex", "priced_sinkhorn", "auto")
     ),
-    "priced_sinkhorn": lambda entry: entry["transport"]["solver"] == "priced_sinkhorn",
+    "priced_sinkhorn and auto": lambda entry: (
+        entry["transport"]["solver"] in ("priced_sinkhorn", "auto")
+    ),
+    "auto": lambda entry: entry["transport"]["solver"] == "auto",
 }
 
 

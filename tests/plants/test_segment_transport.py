@@ -134,3 +134,36 @@ def test_refined_problems_are_certified_and_independent_of_the_thread_count(rng)
         assert "warning" not in record
     for record in refined:
         assert record["first_round_gap"] > 0.005 and record["priced_edges"] > 0
+
+
+def test_auto_gives_large_problems_to_the_priced_route_and_says_which_solved_each(rng):
+    from otmorph.plants.segment_transport import resolved_solver, solvers_used
+
+    points_p, points_q = _scans(rng)
+    problems = _problems(points_p)  # 460, 190 and 120 points
+    settings = TransportSettings(auto_points=300)
+    assert TransportSettings().solver == "auto"
+    assert resolved_solver(settings, 200, 99) == "network_simplex"
+    assert resolved_solver(settings, 200, 100) == "priced_sinkhorn"
+    for fixed in ("network_simplex", "sinkhorn", "priced_sinkhorn"):  # auto_points unused
+        assert resolved_solver(TransportSettings(solver=fixed, auto_points=1), 5, 5) == fixed
+    pairs, records = transport_matches(points_p, points_q, problems, settings)
+    assert [record["solver"] for record in records] == [
+        "priced_sinkhorn",
+        "network_simplex",
+        "network_simplex",
+    ]
+    assert 0 <= records[0]["optimality_gap"] < 0.02  # the priced route's certificate
+    assert solvers_used(records, "auto") == "network_simplex + priced_sinkhorn"
+    assert solvers_used(records[1:], "auto") == "network_simplex"
+    assert solvers_used([{"match": 0, "kind": "decay"}], "auto") == "auto"
+    # each problem solved as its solver alone solves it
+    for number, solver in ((0, "priced_sinkhorn"), (1, "network_simplex")):
+        alone, _ = transport_matches(
+            points_p, points_q, [problems[number]], TransportSettings(solver=solver)
+        )
+        mine = pairs.match == number
+        np.testing.assert_array_equal(alone.source_point, pairs.source_point[mine])
+        np.testing.assert_array_equal(alone.target_point, pairs.target_point[mine])
+    with pytest.raises(ValueError, match="auto_points"):
+        TransportSettings(auto_points=0)

@@ -45,7 +45,10 @@ from otmorph.transport import (
     sparse_sinkhorn,
 )
 
-SOLVERS = ("network_simplex", "sinkhorn", "priced_sinkhorn")
+SOLVERS = ("auto", "network_simplex", "sinkhorn", "priced_sinkhorn")
+# solver auto: problems with at least this many points (both sides together) go to
+# priced_sinkhorn, smaller ones to the network simplex (see resolved_solver)
+AUTO_POINTS = 50_000
 PREALIGNMENTS = ("gaussian", "none")
 # Covariances get this share of their mean variance on the diagonal, so that flat
 # leaves and thin stems (rank-deficient covariances) still have a map.
@@ -56,7 +59,7 @@ COVARIANCE_REGULARISATION = 1e-3
 class TransportSettings:
     """Solver choice and parameters (config ``plants.<sequence>.transport``)."""
 
-    solver: str = "network_simplex"
+    solver: str = "auto"
     k: int = 15
     epsilon_factor: float = 0.1
     tolerance: float = 1e-3
@@ -66,10 +69,13 @@ class TransportSettings:
     coarse_clusters: int = 1000
     pricing_epsilon_factor: float = 0.04
     max_gap: float | None = None
+    auto_points: int = AUTO_POINTS
 
     def __post_init__(self):
         if self.solver not in SOLVERS:
             raise ValueError(f"solver: expected one of {SOLVERS}, received {self.solver!r}")
+        if self.auto_points < 1:
+            raise ValueError(f"auto_points: expected ≥ 1, received {self.auto_points}")
         if self.prealign not in PREALIGNMENTS:
             raise ValueError(
                 f"prealign: expected one of {PREALIGNMENTS}, received {self.prealign!r}"
@@ -186,7 +192,8 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
     if len(target) == 0:
         raise ValueError(f"match {number}: the target side holds no points")
     x, y = points_p[source], points_q[target]
-    record = {"match": number, "sizes": [len(source), len(target)], "solver": settings.solver}
+    solver = resolved_solver(settings, len(x), len(y))
+    record = {"match": number, "sizes": [len(source), len(target)], "solver": solver}
     moved = gaussian_prealignment(x, y) if settings.prealign == "gaussian" else x
     # the starting support, the same for every solver
     support = {
@@ -196,7 +203,7 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
     }
     # and the same Sinkhorn iterations for both entropic solvers
     entropic = {"tol": settings.tolerance, "max_iter": settings.max_iterations, "threads": threads}
-    if settings.solver == "network_simplex":
+    if solver == "network_simplex":
         result = sparse_network_simplex(moved, y, max_gap=settings.max_gap, **support)
         record.update(result.diagnostics)
         record.update(cost=result.cost, marginal_error=result.marginal_error)
@@ -207,7 +214,7 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
                 f"{settings.max_gap:.2%} after {result.diagnostics['rounds']} solves "
                 f"({len(x)} × {len(y)} points, {result.diagnostics['support_edges']} edges)"
             )
-    elif settings.solver == "priced_sinkhorn":
+    elif solver == "priced_sinkhorn":
         result = priced_sinkhorn(
             moved,
             y,
@@ -262,6 +269,41 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
         np.zeros(len(rounded.source), dtype=bool),
     )
     return pairs, record
+
+
+def resolved_solver(settings: TransportSettings, source_points: int, target_points: int) -> str:
+    """The solver that takes a problem of these sizes: ``settings.solver``, unless it is auto.
+
+    auto: priced_sinkhorn from ``settings.auto_points`` points (both sides
+    together), the network simplex below. The network simplex's pivoting grows
+    much faster than linearly with the points and with how far mass moves;
+    the priced route's Sinkhorn passes grow about linearly with the edges, but
+    its certificates and start cost seconds even on small problems. Measured
+    side by side (2 cores, one thread each; ``docs/benchmarks.md``), network
+    simplex against priced_sinkhorn:
+
+    - the synthetic ``large`` pair's 22 segment problems of 3k–34k points: the
+      network simplex faster on 19 (by 1.2–17×), at most 0.3 s slower on 3;
+    - subsamples of that pair's 29k × 88k stem problem: 4.1 / 8.8 s at 29k
+      points, 16.7 / 17.1 s at 59k, 43.8 / 30.6 s at 88k, 96 / 52 s at 118k;
+    - subsamples of tomato4d days 1 → 3: 21.6 / 4.7 s at 57k points, 81 / 35 s
+      at 115k; the whole clouds (230k) 257 / 34 s.
+
+    Beyond it the priced route also certifies its plans (gaps ≤ 1.5 % there,
+    the network simplex's bounds 3–92 %).
+    """
+    if settings.solver != "auto":
+        return settings.solver
+    if source_points + target_points >= settings.auto_points:
+        return "priced_sinkhorn"
+    return "network_simplex"
+
+
+def solvers_used(records: list[dict], setting: str) -> str:
+    """The solvers that ran for ``records`` (per-match records), joined by " + "; ``setting``
+    when none ran (every match a decay)."""
+    names = sorted({record["solver"] for record in records if "solver" in record})
+    return " + ".join(names) if names else setting
 
 
 def gaussian_prealignment(x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -226,10 +226,15 @@ properties:
           default: {}
           properties:
             solver:
-              description: network_simplex (exact OT on the kNN support; default, 40x faster than sinkhorn here), sinkhorn (entropic OT on the same support, the thesis' choice) or priced_sinkhorn (multiscale sparse Sinkhorn started from the coarse transport's dual, whose support gains the pairs its potentials price below zero, with a certified gap to the optimum over all pairs; on tomato4d days 1 -> 3 as whole clouds, 50k -> 180k points, 62 s certified within 1.7 % against the network simplex's 257 s and 23 %; slower than the network simplex on segments of up to ~30k points).
+              description: auto (default; per segment problem, priced_sinkhorn from auto_points points on both sides together, network_simplex below), network_simplex (exact OT on the kNN support, 40x faster than sinkhorn on small problems), sinkhorn (entropic OT on the same support, the thesis' choice) or priced_sinkhorn (multiscale sparse Sinkhorn started from the coarse transport's dual, whose support gains the pairs its potentials price below zero, with a certified gap to the optimum over all pairs; on tomato4d days 1 -> 3 as whole clouds, 50k -> 180k points, 34 s certified within 1.3 % against the network simplex's 257 s and 23 %).
               type: string
-              enum: [network_simplex, sinkhorn, priced_sinkhorn]
-              default: network_simplex
+              enum: [auto, network_simplex, sinkhorn, priced_sinkhorn]
+              default: auto
+            auto_points:
+              description: auto; problems with at least this many points (source and target segment together) go to priced_sinkhorn, smaller ones to network_simplex. Measured on 2 cores, the network simplex was faster on segment problems of up to 34k points, the priced route from 57k (tomato4d subsampled to 57k points 4.7 s against 21.6 s, a synthetic stem problem of 88k points 31 s against 44 s, tomato4d's whole 230k points 34 s against 257 s), and only the priced route certifies large problems within a few percent.
+              type: integer
+              minimum: 1
+              default: 50000
             k:
               description: Neighbours in each direction of the sparse kNN support.
               type: integer
@@ -241,12 +246,12 @@ properties:
               exclusiveMinimum: 0
               default: 0.1
             tolerance:
-              description: Sinkhorn and priced_sinkhorn; marginal L1 error to stop at.
+              description: Sinkhorn, priced_sinkhorn and auto; marginal L1 error to stop at.
               type: number
               exclusiveMinimum: 0
               default: 0.001
             max_iterations:
-              description: Sinkhorn and priced_sinkhorn; iterations over all epsilon stages (priced_sinkhorn, per Sinkhorn run).
+              description: Sinkhorn, priced_sinkhorn and auto; iterations over all epsilon stages (priced_sinkhorn, per Sinkhorn run).
               type: integer
               minimum: 1
               default: 50000
@@ -266,12 +271,12 @@ properties:
               minimum: 1
               default: 1000
             pricing_epsilon_factor:
-              description: priced_sinkhorn; the starting epsilon as this multiple of the median edge cost of the starting kNN support. Epsilon is then halved while the certified gap exceeds max_gap, so this sets the speed more than the result.
+              description: priced_sinkhorn and auto; the largest epsilon as this multiple of the median edge cost of the starting kNN support. Epsilon starts at what max_gap asks for, within this and a sixteenth of it, and is halved while the certified gap exceeds max_gap, so this sets the speed more than the result.
               type: number
               exclusiveMinimum: 0
               default: 0.04
             max_gap:
-              description: "Network simplex and priced_sinkhorn; network simplex: while the certified gap (cost - lower bound on the optimum over all pairs) / cost of a problem exceeds this, the support gains the pairs its duals price below zero and the problem is solved again (at most 16 solves; the artifact records the gap and the solves), e.g. 0.02. null (default): one solve on the kNN support, its gap recorded. Pricing can cost several times the solve on real scans. priced_sinkhorn always prices and halves epsilon (at most 4 times) while the gap exceeds max_gap (0.02 when null); a problem still above it is logged as a warning."
+              description: "Network simplex, priced_sinkhorn and auto; network simplex: while the certified gap (cost - lower bound on the optimum over all pairs) / cost of a problem exceeds this, the support gains the pairs its duals price below zero and the problem is solved again (at most 16 solves; the artifact records the gap and the solves), e.g. 0.02. null (default): one solve on the kNN support, its gap recorded. Pricing can cost several times the solve on real scans. priced_sinkhorn always prices, starts at the epsilon the gap asks for (max_gap x the coarse transport's cost / 4) and halves it while the gap exceeds max_gap (0.02 when null), not below a sixteenth of pricing_epsilon_factor x the median edge cost; a problem still above it is logged as a warning."
               type: [number, "null"]
               minimum: 0
               default: null

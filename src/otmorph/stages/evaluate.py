@@ -17,7 +17,12 @@ from otmorph.plants.evaluate import (
     nearest_neighbour_statistics,
 )
 from otmorph.plants.interpolate import PointPairs, interpolate
-from otmorph.plants.segment_transport import MatchProblem, TransportSettings, transport_matches
+from otmorph.plants.segment_transport import (
+    MatchProblem,
+    TransportSettings,
+    solvers_used,
+    transport_matches,
+)
 from otmorph.render.evaluation_figure import evaluation_figure
 from otmorph.stages.logs import Progress, stage_logger
 
@@ -71,17 +76,18 @@ def evaluate_sequence(
     transport_settings = TransportSettings(**settings)
     baseline_settings = dataclasses.replace(transport_settings, prealign="none", guide="none")
     progress = Progress("leave-one-out reconstructions", count - 2)
-    records, picture_rows = [], []
+    records, picture_rows, baseline_solves = [], [], []
     for index in range(1, count - 1):
         t = (times[index] - times[index - 1]) / (times[index + 1] - times[index - 1])
         segmentwise = interpolate(PointPairs.from_arrays(read_npz(transports[index - 1])), t)
-        whole, _ = transport_matches(
+        whole, baseline_records = transport_matches(
             clouds[index - 1],
             clouds[index + 1],
             [MatchProblem(np.arange(len(clouds[index - 1])), np.arange(len(clouds[index + 1])))],
             baseline_settings,
             threads,
         )
+        baseline_solves.extend(baseline_records)
         baseline = interpolate(whole, t)
         scan = clouds[index]
         # reconstruction → scan distances serve the statistics and the picture
@@ -140,7 +146,7 @@ def evaluate_sequence(
         output_summary,
         {
             "unit_cube_scale": scale,
-            "solver": transport_settings.solver,
+            "solver": solvers_used(baseline_solves, transport_settings.solver),
             "prealign": transport_settings.prealign,
             "baseline": "one transport over the whole clouds on the raw kNN support "
             "(thesis Fig. 4.3)",

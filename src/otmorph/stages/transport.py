@@ -12,7 +12,12 @@ from otmorph.io.artifacts import read_npz, write_json, write_npz
 from otmorph.io.segmentation import segmentation_from_arrays
 from otmorph.plants.interpolate import PointPairs, frame_schedule, interpolate
 from otmorph.plants.segment_colors import scan_pair_colors
-from otmorph.plants.segment_transport import MatchProblem, TransportSettings, transport_matches
+from otmorph.plants.segment_transport import (
+    MatchProblem,
+    TransportSettings,
+    solvers_used,
+    transport_matches,
+)
 from otmorph.stages.logs import Progress, stage_logger
 
 
@@ -100,7 +105,7 @@ def solve_pair(
         output_summary,
         {
             "pair": summary["pair"],
-            "solver": transport_settings.solver,
+            "solver": solvers_used(records, transport_settings.solver),
             "pairs": len(pairs),
             "points": [len(arrays_p["points"]), len(arrays_q["points"])],
             "not_converged": not_converged,
