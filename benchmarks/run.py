@@ -556,6 +556,22 @@ CASES["  the same with solver priced_sinkhorn (certified, max_gap 0.02)"] = (
     + _PAIR_PROBLEMS
     + _PAIR_TRANSPORT
 )
+CASES["  the same with solver auto (the default: priced_sinkhorn from 50,000 points)"] = (
+    "PRESET = 'large'\nSOLVER = 'auto'\n"
+    + _PAIR_SCANS
+    + "# timed\n"
+    + _PAIR_PROBLEMS
+    + _PAIR_TRANSPORT
+)
+CASES[
+    "  the same with solver auto and max_gap 0.02 (the network simplex's problems priced too)"
+] = (
+    "PRESET = 'large'\nSOLVER = 'auto'\nMAX_GAP = 0.02\n"
+    + _PAIR_SCANS
+    + "# timed\n"
+    + _PAIR_PROBLEMS
+    + _PAIR_TRANSPORT
+)
 CASES["  the same with priced_sinkhorn at pricing_epsilon_factor 0.01"] = (
     "PRESET = 'large'\nSOLVER = 'priced_sinkhorn'\nPRICING_EPSILON_FACTOR = 0.01\n"
     + _PAIR_SCANS
@@ -602,8 +618,17 @@ _MILLION = "million-point pair 1M → 1M: segment + match + ot (network simplex,
 CASES[_MILLION] = (
     "PRESET = 'million'\n" + _PAIR_SCANS + "# timed\n" + _PAIR_PROBLEMS + _PAIR_TRANSPORT
 )
+_MILLION_AUTO = "  the same with solver auto (the default; 1 run)"
+CASES[_MILLION_AUTO] = (
+    "PRESET = 'million'\nSOLVER = 'auto'\n"
+    + _PAIR_SCANS
+    + "# timed\n"
+    + _PAIR_PROBLEMS
+    + _PAIR_TRANSPORT
+)
 SINGLE_RUN_CASES = {
     _MILLION,
+    _MILLION_AUTO,
     "  pricing rounds on its three largest problems: gap after 1 / 2 / all solves",
     "  its transport only, coarse-guided vs raw kNN support (medians of 3 inside)",
     "  its transport only, largest problems first vs match order (medians of 3 inside)",
