@@ -145,6 +145,9 @@ def test_auto_gives_large_problems_to_the_priced_route_and_says_which_solved_eac
     assert TransportSettings().solver == "auto"
     assert resolved_solver(settings, 200, 99) == "network_simplex"
     assert resolved_solver(settings, 200, 100) == "priced_sinkhorn"
+    # the priced route starts from the coarse transport: on the raw support auto keeps NS
+    raw = TransportSettings(auto_points=300, guide="none")
+    assert resolved_solver(raw, 2000, 1000) == "network_simplex"
     for fixed in ("network_simplex", "sinkhorn", "priced_sinkhorn"):  # auto_points unused
         assert resolved_solver(TransportSettings(solver=fixed, auto_points=1), 5, 5) == fixed
     pairs, records = transport_matches(points_p, points_q, problems, settings)

@@ -290,13 +290,16 @@ def resolved_solver(settings: TransportSettings, source_points: int, target_poin
       at 115k; the whole clouds (230k) 257 / 34 s.
 
     Beyond it the priced route also certifies its plans (gaps ≤ 1.5 % there,
-    the network simplex's bounds 3–92 %).
+    the network simplex's bounds 3–92 %). With ``guide: none`` auto keeps the
+    network simplex whatever the size: the priced route's start and its ε
+    come from the coarse transport, and without them it prices the raw
+    support round after round (tomato4d days 0 → 3 as whole clouds on the raw
+    support, the evaluation's baseline: not done after 16 minutes).
     """
     if settings.solver != "auto":
         return settings.solver
-    if source_points + target_points >= settings.auto_points:
-        return "priced_sinkhorn"
-    return "network_simplex"
+    large = source_points + target_points >= settings.auto_points
+    return "priced_sinkhorn" if large and settings.guide == "coarse" else "network_simplex"
 
 
 def solvers_used(records: list[dict], setting: str) -> str:

@@ -231,7 +231,7 @@ properties:
               enum: [auto, network_simplex, sinkhorn, priced_sinkhorn]
               default: auto
             auto_points:
-              description: auto; problems with at least this many points (source and target segment together) go to priced_sinkhorn, smaller ones to network_simplex. Measured on 2 cores, the network simplex was faster on segment problems of up to 34k points, the priced route from 57k (tomato4d subsampled to 57k points 4.7 s against 21.6 s, a synthetic stem problem of 88k points 31 s against 44 s, tomato4d's whole 230k points 34 s against 257 s), and only the priced route certifies large problems within a few percent.
+              description: auto; problems with at least this many points (source and target segment together) go to priced_sinkhorn, smaller ones to network_simplex. Measured on 2 cores, the network simplex was faster on segment problems of up to 34k points, the priced route from 57k (tomato4d subsampled to 57k points 4.7 s against 21.6 s, a synthetic stem problem of 88k points 31 s against 44 s, tomato4d's whole 230k points 34 s against 257 s), and only the priced route certifies large problems within a few percent. With guide none, auto keeps network_simplex (the priced route starts from the coarse transport).
               type: integer
               minimum: 1
               default: 50000
