@@ -241,10 +241,8 @@ def priced_sinkhorn(
                 break
             # the certificate's minimisers are the globally least reduced-cost pairs
             slack = PRICING_TOLERANCE * float(np.sum(values * support.costs))
-            rows, columns = bound.rows, bound.columns
-            reduced = np.sum((x[rows] - y[columns]) ** 2, axis=1) - f[rows] - g[columns]
-            below = reduced < -slack
-            grown = with_pairs(support, rows[below], columns[below], x, y)
+            found = _below_zero(x, y, f, g, bound.rows, bound.columns, slack)
+            grown = with_pairs(support, *found, x, y)
             added = len(grown.rows) - len(support.rows)
             rounds[-1]["priced"] = added
             priced_rounds += 1
@@ -419,6 +417,11 @@ def _local_violations(x, y, trees, f, g, support: Support, values, slack):
     _, near_p = tree_x.query(images_y, k=count_p, workers=-1)
     pair_rows = np.concatenate([np.repeat(np.arange(n), count_q), np.reshape(near_p, -1)])
     pair_columns = np.concatenate([np.reshape(near_q, -1), np.repeat(np.arange(m), count_p)])
-    reduced = np.sum((x[pair_rows] - y[pair_columns]) ** 2, axis=1) - f[pair_rows] - g[pair_columns]
+    return _below_zero(x, y, f, g, pair_rows, pair_columns, slack)
+
+
+def _below_zero(x, y, f, g, rows, columns, slack):
+    """The candidate pairs (``rows``, ``columns``) whose |x_i − y_j|² − f_i − g_j < −``slack``."""
+    reduced = np.sum((x[rows] - y[columns]) ** 2, axis=1) - f[rows] - g[columns]
     below = reduced < -slack
-    return pair_rows[below], pair_columns[below]
+    return rows[below], columns[below]
