@@ -318,6 +318,11 @@ def config_problems(config: dict[str, Any]) -> list[ConfigError]:
     return problems
 
 
+def _solver_in(*solvers):
+    """A condition: the sequence's transport solver is one of ``solvers``."""
+    return lambda entry: entry["transport"]["solver"] in solvers
+
+
 # A parameter whose description opens with one of these applies only where the
 # condition holds (the schema is the one place that says so).
 _APPLIES_WHEN = {
@@ -326,18 +331,14 @@ _APPLIES_WHEN = {
     ),
     "Unlabelled scans": lambda entry: entry["labels"] == "none",
     "Labelled scans": lambda entry: entry["labels"] != "none",
-    "Sinkhorn": lambda entry: entry["transport"]["solver"] == "sinkhorn",
-    "Sinkhorn, priced_sinkhorn and auto": lambda entry: (
-        entry["transport"]["solver"] in ("sinkhorn", "priced_sinkhorn", "auto")
+    "Sinkhorn": _solver_in("sinkhorn"),
+    "Sinkhorn, priced_sinkhorn and auto": _solver_in("sinkhorn", "priced_sinkhorn", "auto"),
+    "Network simplex": _solver_in("network_simplex"),
+    "Network simplex, priced_sinkhorn and auto": _solver_in(
+        "network_simplex", "priced_sinkhorn", "auto"
     ),
-    "Network simplex": lambda entry: entry["transport"]["solver"] == "network_simplex",
-    "Network simplex, priced_sinkhorn and auto": lambda entry: (
-        entry["transport"]["solver"] in ("network_simplex", "priced_sinkhorn", "auto")
-    ),
-    "priced_sinkhorn and auto": lambda entry: (
-        entry["transport"]["solver"] in ("priced_sinkhorn", "auto")
-    ),
-    "auto": lambda entry: entry["transport"]["solver"] == "auto",
+    "priced_sinkhorn and auto": _solver_in("priced_sinkhorn", "auto"),
+    "auto": _solver_in("auto"),
 }
 
 
