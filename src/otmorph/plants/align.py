@@ -23,6 +23,12 @@ The frame's origin is a *local origin* near the first scan
 computes near zero and the export can store float32 points under a
 double-precision translation.
 
+Overlap alone cannot tell a plant from the same plant upside down when its
+organs moved between the scans, so every route's result is also tested on
+the plant's own structure: its height profile along the up axis against the
+predecessor's (:mod:`otmorph.plants.height_profile`). An upside-down result
+loses to any upright one and is never accepted.
+
 A result whose fitness (share of points with a correspondence) or RMSE
 misses the thresholds is rejected with a :class:`~otmorph.errors.NumericalWarning`
 and the anchor-only transform is used instead; both figures are kept.
@@ -39,6 +45,7 @@ from scipy.spatial import cKDTree
 from otmorph.arrays import checked_points, random_subsample
 from otmorph.errors import NumericalWarning
 from otmorph.plants.axes import up_index
+from otmorph.plants.height_profile import UprightTest, height_profile, upright_test
 from otmorph.plants.rotation_search import near_share, search_rotation
 
 ROUTES = ("given frame", "up-axis turns", "global search")
@@ -68,6 +75,12 @@ class AlignmentResult:
         result, the route of the best figures).
     starts : int
         ICP starts tried.
+    upright : UprightTest or None
+        The winning route's height profile against the predecessor's, as
+        aligned and reversed (:mod:`otmorph.plants.height_profile`).
+    passed_over : str or None
+        Where a route overlapped more but stood upside down and lost: its
+        route, overlap and profile distances, for the log.
     """
 
     transform: np.ndarray
@@ -78,6 +91,8 @@ class AlignmentResult:
     coverage: float = 1.0
     route: str = "given frame"
     starts: int = 0
+    upright: UprightTest | None = None
+    passed_over: str | None = None
 
 
 def local_origin(points: np.ndarray) -> np.ndarray:
@@ -153,10 +168,13 @@ def align_pair(
     and a shift) and ``global search``
     (:func:`otmorph.plants.rotation_search.search_rotation`: any rotation
     about any axis, for scans from independent sessions). Each ends with ICP
-    on ``icp_points``, the Kabsch polish and the height re-anchoring. The
-    result is accepted when the mean of its fitness and its coverage (growth
-    lowers the one, decay the other, a misfit both) reaches ``min_fitness``
-    and its RMSE stays
+    on ``icp_points``, the Kabsch polish and the height re-anchoring. A route
+    whose result stands upside down against the target (its height profile
+    along the up axis matches the target's better reversed,
+    :func:`otmorph.plants.height_profile.upright_test`) loses to an upright
+    one whatever its overlap, and is never accepted. The result is accepted
+    when the mean of its fitness and its coverage (growth lowers the one,
+    decay the other, a misfit both) reaches ``min_fitness`` and its RMSE stays
     within ``max_rmse_fraction`` of the diagonal; when no route's is, the
     base-anchor translation is returned, not accepted, with the best route's
     figures and a :class:`~otmorph.errors.NumericalWarning`.
@@ -209,23 +227,32 @@ def align_pair(
         for cloud in (source, target)
     ]
 
+    up_vector = np.eye(3)[up_index(up_axis)]
+    target_profile = height_profile(target, up_vector)
+
     def accepted(candidate: _Candidate) -> bool:
-        return candidate.overlap >= min_fitness and candidate.rmse <= max_rmse_fraction * diagonal
+        return (
+            candidate.upright.upright
+            and candidate.overlap >= min_fitness
+            and candidate.rmse <= max_rmse_fraction * diagonal
+        )
 
     def refined(starts, route: str, searched: int) -> _Candidate:
         icp_transform, index = _best_icp(clouds, starts, max_distance, diagonal)
         transform, _, _ = _polish(source, target, target_tree, icp_transform, max_distance)
         # Growth biases ICP's translation (a taller plant slides down into the shorter one);
         # the base, where the stem leaves the pot, barely changes: trust ICP's rotation, the
-        # anchor's shift.
+        # anchor's shift. It also keeps the bases together, which an upside-down fit cannot.
         up = up_index(up_axis)
         aligned_bottom = base_anchor(apply_transform(source, transform), up_axis, band)[up]
         transform[up, 3] += anchor_target[up] - aligned_bottom
         _, fitness, rmse = _polish(
             source, target, target_tree, transform, max_distance, refit=False
         )
-        coverage = near_share(target, cKDTree(apply_transform(source, transform)), max_distance)
-        return _Candidate(transform, fitness, coverage, rmse, route, index, searched)
+        aligned = apply_transform(source, transform)
+        coverage = near_share(target, cKDTree(aligned), max_distance)
+        upright = upright_test(aligned, target_profile, up_vector)
+        return _Candidate(transform, fitness, coverage, rmse, route, index, searched, upright)
 
     angles = np.arange(start_angles) * 360.0 / start_angles
     starts = [_turn_about(anchor_source, anchor_target, np.radians(a), up_axis) for a in angles]
@@ -233,10 +260,22 @@ def align_pair(
     if global_search:
         # always: an upside-down plant can pass the acceptance figures (overlap 0.5-0.6
         # measured where the right alignment reaches 0.7-0.95), only a comparison tells
-        found = search_rotation(source, target, max_distance, seed=seed)
+        found = search_rotation(source, target, max_distance, seed=seed, up=up_vector)
         tried.append(refined([found.transform], "global search", len(starts) + found.candidates))
-    # the up-axis turns win ties: the user's frame, where it works
-    best = max(tried, key=lambda c: (round(c.overlap, 3), c.route == "up-axis turns"))
+    # an upright result beats any upside-down one; the up-axis turns win ties: the user's
+    # frame, where it works
+    best = max(
+        tried, key=lambda c: (c.upright.upright, round(c.overlap, 3), c.route == "up-axis turns")
+    )
+    flipped = [c for c in tried if not c.upright.upright and c.overlap > best.overlap]
+    passed_over = None
+    if flipped:
+        other = max(flipped, key=lambda c: c.overlap)
+        passed_over = (
+            f"{other.route} overlapped more ({other.overlap:.3f}) but stood upside down: its "
+            f"height profile is {other.upright.reversed:.3f} from the predecessor's turned "
+            f"over, {other.upright.as_aligned:.3f} as aligned"
+        )
     if accepted(best):
         angle = float(angles[best.start]) if best.route == "up-axis turns" else 0.0
         return AlignmentResult(
@@ -248,6 +287,8 @@ def align_pair(
             best.coverage,
             best.route,
             tried[-1].searched,
+            best.upright,
+            passed_over,
         )
     anchor_only = _turn_about(anchor_source, anchor_target, 0.0, up_axis)
     _, anchor_fitness, _ = _polish(
@@ -256,12 +297,15 @@ def align_pair(
     _, given_fitness, _ = _polish(source, target, target_tree, np.eye(4), max_distance, refit=False)
     given_overlap = 0.5 * (given_fitness + near_share(target, cKDTree(source), max_distance))
     routes = ", ".join(candidate.route for candidate in tried)
+    standing = "" if best.upright.upright else " and stands upside down (as every route's result)"
     warnings.warn(
         f"ICP rejected on every route ({routes}): the best, by {best.route}, has fitness "
         f"{best.fitness:.3f} and coverage {best.coverage:.3f} (need a mean ≥ {min_fitness}), "
         f"RMSE {best.rmse:.4g} (need ≤ {max_rmse_fraction * diagonal:.4g} = "
-        f"{max_rmse_fraction} × diagonal {diagonal:.4g}); using the base-anchor translation "
-        f"(fitness {anchor_fitness:.3f}); as given, the scans overlap {given_overlap:.3f}",
+        f"{max_rmse_fraction} × diagonal {diagonal:.4g}){standing}; "
+        + ("" if passed_over is None else f"{passed_over}; ")
+        + f"using the base-anchor translation (fitness {anchor_fitness:.3f}); as given, the "
+        f"scans overlap {given_overlap:.3f}",
         NumericalWarning,
         stacklevel=2,
     )
@@ -274,6 +318,8 @@ def align_pair(
         best.coverage,
         best.route,
         tried[-1].searched,
+        best.upright,
+        passed_over,
     )
 
 
@@ -286,6 +332,7 @@ class _Candidate:
     route: str
     start: int  # index of the winning start
     searched: int  # starts tried up to this route
+    upright: UprightTest
 
     @property
     def overlap(self) -> float:

@@ -22,6 +22,12 @@ growth the first share falls (new organs have no counterpart) and the second
 stays high; under decay the reverse: neither rewards a transform for pushing
 one plant inside the other, which a rigid motion cannot do anyway.
 
+Overlap cannot tell a plant from the same plant upside down when its organs
+moved between the scans, so where the up direction is given, a start whose
+result stands upside down against the earlier scan
+(:func:`otmorph.plants.height_profile.upright_test`) loses to every upright
+one, whatever its overlap.
+
 Written by hand: open3d offers ICP and feature-based RANSAC, not a
 growth-tolerant multi-start. FPFH features change as organs grow, while the
 principal axes and the overlap stay meaningful.
@@ -36,6 +42,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from otmorph.arrays import random_subsample
+from otmorph.plants.height_profile import height_profile, upright_test
 
 SEARCH_POINTS = 1000
 TURNS = 8
@@ -55,11 +62,14 @@ class SearchResult:
         Its score (see the module docstring), in [0, 1].
     candidates : int
         Starts tried.
+    upside_down : int
+        Starts whose result stood upside down (0 without an up direction).
     """
 
     transform: np.ndarray
     overlap: float
     candidates: int
+    upside_down: int = 0
 
 
 def near_share(points: np.ndarray, others: cKDTree, distance: float) -> float:
@@ -103,6 +113,7 @@ def search_rotation(
     max_distance: float,
     seed: int = 0,
     points: int = SEARCH_POINTS,
+    up: np.ndarray | None = None,
 ) -> SearchResult:
     """The transform of ``source`` onto ``target`` from the best of many ICP starts.
 
@@ -118,6 +129,9 @@ def search_rotation(
         Seeds the subsamples and the uniform rotations.
     points : int
         Subsample size of each cloud for the search.
+    up : (3,) float64, optional
+        The earlier scan's up direction: results standing upside down against
+        it lose to upright ones (None: overlap alone).
     """
     import open3d as o3d
 
@@ -129,7 +143,9 @@ def search_rotation(
     rotations = candidate_rotations(source_sample, target_sample, seed=seed)
     source_centre, target_centre = source_sample.mean(axis=0), target_sample.mean(axis=0)
     target_tree = cKDTree(target_sample)
+    target_profile = None if up is None else height_profile(target_sample, up)
     best = None
+    upside_down = 0
     for rotation in rotations:
         start = np.eye(4)
         start[:3, :3] = rotation
@@ -148,10 +164,13 @@ def search_rotation(
             near_share(moved, target_tree, max_distance)
             + near_share(target_sample, cKDTree(moved), max_distance)
         )
+        upright = target_profile is None or upright_test(moved, target_profile, up).upright
+        upside_down += not upright
         # rounded: open3d's threads may change the last bits, not the winner
-        if best is None or round(overlap, 6) > round(best[0], 6):
-            best = (overlap, transform)
-    return SearchResult(best[1], best[0], len(rotations))
+        key = (upright, round(overlap, 6))
+        if best is None or key > best[0]:
+            best = (key, overlap, transform)
+    return SearchResult(best[2], best[1], len(rotations), upside_down)
 
 
 def _principal_axes(points: np.ndarray) -> np.ndarray:

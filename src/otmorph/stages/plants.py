@@ -129,7 +129,8 @@ def align_sequence(
                 starts=result.starts,
             )
             logger.info(
-                "scan %d: %s by %s (%d ICP starts), fitness %.3f, coverage %.3f, RMSE %.4g, %.2f s",
+                "scan %d: %s by %s (%d ICP starts), fitness %.3f, coverage %.3f, RMSE %.4g, "
+                "height profile %.3f from the predecessor's as aligned, %.3f turned over, %.2f s",
                 index,
                 "aligned" if result.accepted else "NOT aligned",
                 result.route,
@@ -137,8 +138,12 @@ def align_sequence(
                 result.fitness,
                 result.coverage,
                 result.rmse,
+                result.upright.as_aligned,
+                result.upright.reversed,
                 time.perf_counter() - started,
             )
+            if result.passed_over is not None:
+                logger.info("scan %d: %s", index, result.passed_over)
         arrays[f"points_{index:03d}"] = points
         if "labels" in scan:
             arrays[f"labels_{index:03d}"] = scan["labels"]
