@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.otmorph-installed
 CORES ?= 2
 
-.PHONY: run test setup system-libraries browser lint goldens benchmark correspondence clean
+.PHONY: run test setup system-libraries browser lint goldens benchmark correspondence registration clean
 
 run: setup
 	$(BIN)/snakemake --cores $(CORES)
@@ -51,6 +51,10 @@ benchmark: setup
 # Leave-one-out correspondence suite: segment-wise against one global OT, holding, true organs.
 correspondence: setup
 	$(BIN)/python benchmarks/correspondence.py
+
+# Registration suite: plant pairs under random rigid motions, right / wrong / stopped.
+registration: setup
+	$(BIN)/python benchmarks/registration.py
 
 clean:
 	rm -rf results resources .snakemake

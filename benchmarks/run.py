@@ -273,9 +273,10 @@ for _preset, _times, _pair in (
             f"PRESET = {_preset!r}\nTIMES = {_times}\nPAIR = {_pair}\nGLOBAL = {_global}\n" + _ALIGN
         )
 
-# A known failure (issue 21 stays open): a flat rosette whose wide leaves rise and turn
-# between its two scans (the correspondence suite's, organ times 0 and 1), under a random
-# rigid motion. The true pose overlaps only 0.10, the plant upside down 0.63.
+# A flat rosette whose wide leaves rise and turn between its two scans (the correspondence
+# suite's, organ times 0 and 1), under a random rigid motion. The true pose overlaps only
+# 0.10, the plant upside down 0.63: before the height-profile test it was accepted upside
+# down (172.6° off); now the upside-down pose loses and the alignment stops with the figures.
 _ALIGN_ROSETTE = """
 import sys, warnings
 import numpy as np
@@ -296,7 +297,7 @@ cosine = (np.trace(result.transform[:3, :3] @ rotation) - 1) / 2
 angle = np.degrees(np.arccos(np.clip(cosine, -1, 1)))
 FIGURES = {"route": result.route, "accepted": str(result.accepted), "angle error °": f"{angle:.1f}"}
 """
-CASES["align a randomly turned rosette whose leaves rise and turn (known failure)"] = (
+CASES["align a randomly turned rosette whose leaves rise and turn (too little overlap: stops)"] = (
     f"ROOT = {str(ROOT)!r}\n" + _ALIGN_ROSETTE
 )
 
