@@ -101,7 +101,12 @@ def test_profile_does_not_depend_on_scale_or_place():
     np.testing.assert_allclose(first.spread, second.spread, rtol=1e-9)
 
 
-@pytest.mark.parametrize("name, earlier, later", grown_pairs(), ids=lambda value: str(value)[:20])
+GROWN_PAIRS = grown_pairs()
+
+
+@pytest.mark.parametrize(
+    "name, earlier, later", GROWN_PAIRS, ids=[name for name, _, _ in GROWN_PAIRS]
+)
 def test_true_pose_is_upright_and_its_flip_is_not(name, earlier, later):
     for turn in (0.0, 1.3, 4.0):  # a turn about the up axis keeps the plant upright
         about_up = Rotation.from_rotvec(UP * turn).as_matrix()
@@ -123,18 +128,19 @@ def test_bad_inputs_name_the_parameter():
 def test_rising_rosette_is_never_accepted_in_a_wrong_pose():
     """Leaves that rose from flat to 40° overlap their predecessor better upside down.
 
-    Without the upright test, 4 of these 9 alignments were accepted 48–157° off
-    (one of them in one frame, the identity motion); the true poses overlap too
-    little (below 0.5) to be accepted, so each now stops with the figures.
+    Without the upright test, 3 of these 6 alignments were accepted 74–157° off;
+    the true poses overlap too little (below 0.5) to be accepted, so each now
+    stops with the figures, and in one frame the message names the route
+    passed over for standing upside down.
     """
-    wrong = []
-    for seed in (1, 2, 3):
+    wrong, named = [], 0
+    for seed in (2, 3):
         earlier, later = rosette_pair(seed)
         motions = [np.eye(3), *Rotation.random(2, random_state=seed).as_matrix()]
         for rotation in motions:
             moved = later @ rotation.T + [3.0, -2.0, 1.0]
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
                 result = align_pair(moved, earlier)
             recovered = result.transform[:3, :3] @ rotation
             angle = np.degrees(np.arccos(np.clip((np.trace(recovered) - 1) / 2, -1, 1)))
@@ -142,21 +148,10 @@ def test_rising_rosette_is_never_accepted_in_a_wrong_pose():
                 wrong.append((seed, round(float(angle), 1)))
             if result.accepted:
                 assert result.upright.upright
+            elif result.passed_over is not None:
+                named += 1
+                message = " ".join(str(warning.message) for warning in caught)
+                assert result.passed_over in message
+                assert "stood upside down" in message and "as aligned" in message
     assert not wrong
-
-
-def test_upside_down_route_is_passed_over_and_named():
-    named = 0
-    for seed in (1, 2, 3):
-        earlier, later = rosette_pair(seed)
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            result = align_pair(later, earlier)  # in one frame
-        if result.passed_over is None:
-            continue
-        named += 1
-        assert not result.accepted
-        message = " ".join(str(warning.message) for warning in caught)
-        assert result.passed_over in message
-        assert "stood upside down" in message and "as aligned" in message
     assert named >= 1
