@@ -24,8 +24,9 @@ times 0 → 0.5 and 0.5 → 1), each organ plant again with a pot and its soil i
 both scans, and tomato4d's day pairs (subsampled to 40,000 points) where
 ``../shared/data/tomato4d`` is present. tomato4d's true relative poses are not
 known: its scans are said to share one frame, but they overlap 0.33–0.50 as
-given and up to 0.90 after a rigid motion (the pot moved or turned between
-the days), so its motions are measured against the pose found from the given
+given and up to 0.90 after a rigid motion (days 1 → 3: a 140° turn with up
+tilted 42°, which may be the seedling's moving leaves rather than the plant
+moved), so its motions are measured against the pose found from the given
 frame (does every start give the same answer?). Beside each case, at the
 true pose (tomato4d: as given), the overlap that :func:`align_pair` scores
 (mean of the shares of either scan within 5 % of the diagonal of the other;
