@@ -62,14 +62,11 @@ class SearchResult:
         Its score (see the module docstring), in [0, 1].
     candidates : int
         Starts tried.
-    upside_down : int
-        Starts whose result stood upside down (0 without an up direction).
     """
 
     transform: np.ndarray
     overlap: float
     candidates: int
-    upside_down: int = 0
 
 
 def near_share(points: np.ndarray, others: cKDTree, distance: float) -> float:
@@ -145,7 +142,6 @@ def search_rotation(
     target_tree = cKDTree(target_sample)
     target_profile = None if up is None else height_profile(target_sample, up)
     best = None
-    upside_down = 0
     for rotation in rotations:
         start = np.eye(4)
         start[:3, :3] = rotation
@@ -165,12 +161,11 @@ def search_rotation(
             + near_share(target_sample, cKDTree(moved), max_distance)
         )
         upright = target_profile is None or upright_test(moved, target_profile, up).upright
-        upside_down += not upright
         # rounded: open3d's threads may change the last bits, not the winner
         key = (upright, round(overlap, 6))
         if best is None or key > best[0]:
             best = (key, overlap, transform)
-    return SearchResult(best[2], best[1], len(rotations), upside_down)
+    return SearchResult(best[2], best[1], len(rotations))
 
 
 def _principal_axes(points: np.ndarray) -> np.ndarray:
