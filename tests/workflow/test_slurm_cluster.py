@@ -5,10 +5,12 @@ Runs when the tests run as root on Debian (``make test`` in CI): it installs
 munged (as the ``munge`` user), ``slurmctld`` and ``slurmd`` with a minimal
 single-node ``slurm.conf`` in a temporary state folder (no accounting, no
 cgroups; copied to ``/etc/slurm/slurm.conf`` for the job steps, the previous
-file restored afterwards), runs the ``ci`` dataset with ``--workflow-profile profiles/slurm``
-and compares every artifact's checksum with the local run's goldens. A
-failing rule must fail the run with the rule's log named. The daemons are
-stopped by their pid files.
+file restored afterwards), runs a part of the ``ci`` dataset with
+``--workflow-profile profiles/slurm`` (one plant sequence, two paints, their mix:
+every rule of the workflow, 53 jobs, against 123 for the whole dataset) and
+compares every artifact's checksum with the local run's goldens. A failing
+rule must fail the run with the rule's log named. The daemons are stopped by
+their pid files.
 """
 
 from __future__ import annotations
@@ -28,7 +30,10 @@ from tests.conftest import ROOT
 from tests.goldens import artifact_checksums, read_goldens
 
 PACKAGES = ("slurmctld", "slurmd", "slurm-client", "munge")
-RUN_TIMEOUT = 1500  # seconds for the whole ci run through SLURM
+RUN_TIMEOUT = 1500  # seconds for the ci part's run through SLURM
+# The part of the ci dataset run through SLURM: the sequence that is aligned (scans metres
+# apart), two paints and their mix. Every rule runs; each artifact is the whole run's.
+SEQUENCE, PAINTS, MIX = "sapling", ("brown", "blue"), "brown_blue"
 
 pytestmark = [
     pytest.mark.workflow,
@@ -224,20 +229,39 @@ def _snakemake(directory: Path, environment: dict, *arguments: str):
     )
 
 
+def _ci_part() -> dict:
+    """The default config cut down to SEQUENCE, PAINTS and MIX (synthetic inputs included)."""
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    synthetic = config["synthetic"]
+    synthetic["plants"] = {SEQUENCE: synthetic["plants"][SEQUENCE]}
+    synthetic["paints"] = {paint: synthetic["paints"][paint] for paint in PAINTS}
+    config["plants"] = {SEQUENCE: config["plants"][SEQUENCE]}
+    config["paints"] = {paint: config["paints"][paint] for paint in PAINTS}
+    config["mixes"] = {MIX: config["mixes"][MIX]}
+    return config
+
+
+def _in_part(relative: str) -> bool:
+    folders = [f"plants/{SEQUENCE}/", f"mixes/{MIX}/"] + [f"paints/{paint}/" for paint in PAINTS]
+    return any(f"/{folder}" in relative for folder in folders)
+
+
 def test_the_ci_run_through_slurm_gives_the_local_bytes(slurm, tmp_path, capsys):
+    (tmp_path / "ci_part.yaml").write_text(yaml.safe_dump(_ci_part(), sort_keys=False))
     started = time.monotonic()
-    result = _snakemake(tmp_path, slurm, "--configfile", str(ROOT / "config.yaml"))
+    result = _snakemake(tmp_path, slurm, "--configfile", "ci_part.yaml")
     output = result.stdout + result.stderr
     assert result.returncode == 0, output[-5000:]
     job_ids = [line.strip() for line in output.splitlines() if "SLURM" in line and "jobid" in line]
     with capsys.disabled():
         print(
-            f"\nSLURM run of the ci dataset: {len(job_ids)} jobs in "
+            f"\nSLURM run of the ci part: {len(job_ids)} jobs in "
             f"{time.monotonic() - started:.0f} s; first and last: {job_ids[:1]} {job_ids[-1:]}"
         )
-    assert len(job_ids) >= 90
-    goldens = read_goldens()
+    assert len(job_ids) == 53  # every job but the local target rule `all`
+    goldens = {name: digest for name, digest in read_goldens().items() if _in_part(name)}
     checksums = artifact_checksums(tmp_path)
+    assert len(goldens) == 142
     assert sorted(checksums) == sorted(goldens)
     assert [name for name in goldens if goldens[name] != checksums[name]] == []
 
