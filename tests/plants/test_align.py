@@ -7,6 +7,7 @@ import pytest
 
 from otmorph.errors import NumericalWarning
 from otmorph.plants.align import align_pair, apply_transform, base_anchor, local_origin
+from otmorph.synthetic.organs import Organ, organ_scan
 from otmorph.synthetic.plants import PlantModel, synthetic_scan
 
 TIMES = [0.0, 2.0, 3.0, 5.0]
@@ -168,6 +169,67 @@ def test_scans_in_one_frame_keep_the_up_axis_route(model):
     result = align_pair(later @ _turn(45).T + [100.0, 0.0, 0.0], earlier)
     assert result.accepted and result.route == "up-axis turns"  # the global search ties
     assert _rotation_error_deg(result.transform[:3, :3] @ _turn(45)) < 3.0
+
+
+def _swinging_seedling(seed: int) -> list[Organ]:
+    """A seedling whose two cotyledons swing about the stem from t = 0 to 1, a leaf unfolding."""
+    rng = np.random.default_rng([seed, 21])
+    organs = [Organ("stem", "stem", length=(3.0, 3.6), width=0.25, elevation=(1.45, 1.5))]
+    azimuth = rng.uniform(0, 2 * np.pi)
+    swing = rng.uniform(0.8, 1.4) * rng.choice([-1, 1])
+    for index, (start, turn) in enumerate(((azimuth, swing), (azimuth + np.pi, -0.3 * swing))):
+        elevation = (rng.uniform(0.0, 0.3), rng.uniform(-0.3, 0.5))
+        organs.append(
+            Organ(
+                f"cotyledon{index}",
+                "leaf",
+                parent="stem",
+                attach=1.0,
+                length=(4.5, 5.2),
+                width=0.35,
+                elevation=elevation,
+                azimuth=(start, start + turn),
+                curvature=0.25,
+            )
+        )
+    organs.append(
+        Organ(
+            "leaf",
+            "leaf",
+            parent="stem",
+            length=(0.0, 3.0),
+            elevation=(0.9, 0.9),
+            azimuth=(azimuth + np.pi / 2,) * 2,
+            birth=0.2,
+        )
+    )
+    return organs
+
+
+# Without the base rule these were accepted 74° and 145° off (global search, tilted axes);
+# seeds 1, 2 and 8 of 0-11 stay 27-178° off, turned about the stem, which the rule allows.
+@pytest.mark.parametrize("seed", [4, 6])
+def test_scans_sharing_a_frame_keep_it_where_the_fit_tilts_the_plant(seed):
+    organs = _swinging_seedling(seed)
+    earlier = organ_scan(organs, 0.0, 60, 0.02, seed=1)[0]
+    later = organ_scan(organs, 1.0, 60, 0.02, seed=2)[0]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = align_pair(later, earlier)
+    assert result.accepted and result.route == "given frame"
+    np.testing.assert_array_equal(result.transform, np.eye(4))
+    message = " ".join(str(w.message) for w in caught if issubclass(w.category, NumericalWarning))
+    assert "kept the given frame" in message and "align: none" in message
+
+
+def test_a_turn_about_the_base_is_still_found(model):
+    # one set-up, the pot turned on its spot: the bases lie together, the turn is real
+    earlier, later = synthetic_scan(model, 1).points, synthetic_scan(model, 2).points
+    base = base_anchor(later, "z")
+    turned = (later - base) @ _turn(90).T + base
+    result = align_pair(turned, earlier)
+    assert result.accepted and result.route != "given frame"
+    assert _rotation_error_deg(result.transform[:3, :3] @ _turn(90)) < 3.0
 
 
 def test_no_rigid_motion_lays_a_ball_on_a_plant(model):

@@ -29,6 +29,17 @@ the plant's own structure: its height profile along the up axis against the
 predecessor's (:mod:`otmorph.plants.height_profile`). An upside-down result
 loses to any upright one and is never accepted.
 
+The base stays where and as it stands. Where the scans' bases already lie
+together as given (one scanner, one set-up: tomato4d), the organs that moved
+between the scans can pull a rigid fit far away (tomato4d days 1 → 3: a
+140° turn about an axis tilted 42°, overlapping 0.87 where the given frame
+overlaps 0.34). So a fit is kept only if it moves neither the base nor the
+vertical through it (up to the plant's height) farther from the
+predecessor's than they lie as given, give or take the ICP correspondence
+distance; where every accepted fit does, the given frame is kept, with a
+warning that says so. A turn about the base's vertical passes, and scans
+metres apart as given (independent sessions) are never held to it.
+
 A result whose fitness (share of points with a correspondence) or RMSE
 misses the thresholds is rejected with a :class:`~otmorph.errors.NumericalWarning`
 and the anchor-only transform is used instead; both figures are kept.
@@ -49,6 +60,12 @@ from otmorph.plants.height_profile import UprightTest, height_profile, upright_t
 from otmorph.plants.rotation_search import near_share, search_rotation
 
 ROUTES = ("given frame", "up-axis turns", "global search")
+# Scans whose base anchors lie within this many ICP correspondence distances of each other
+# as given come from one set-up: each anchor is found to about one (stem sway, a thick
+# stem's lowest band, a stem cut lower), so two anchors of one base lie within two
+# (tomato4d's days, one set-up: 2.0-4.5 mm apart, up to 1.6 distances; scans of other
+# sessions: plant sizes).
+SHARED_FRAME_BASES = 2.0
 
 
 @dataclass(frozen=True)
@@ -172,12 +189,20 @@ def align_pair(
     whose result stands upside down against the target (its height profile
     along the up axis matches the target's better reversed,
     :func:`otmorph.plants.height_profile.upright_test`) loses to an upright
-    one whatever its overlap, and is never accepted. The result is accepted
-    when the mean of its fitness and its coverage (growth lowers the one,
-    decay the other, a misfit both) reaches ``min_fitness`` and its RMSE stays
-    within ``max_rmse_fraction`` of the diagonal; when no route's is, the
-    base-anchor translation is returned, not accepted, with the best route's
-    figures and a :class:`~otmorph.errors.NumericalWarning`.
+    one whatever its overlap, and is never accepted. An accepted result
+    that moves the base (:func:`base_anchor`) or the vertical through it, up
+    to the target's height, across the up axis farther from the
+    predecessor's than they lie as given, by more than the correspondence
+    distance, gives way to an accepted route that does not, else to the
+    given frame (route ``"given frame"``, accepted, with a
+    :class:`~otmorph.errors.NumericalWarning` naming the fit it passed over):
+    scans whose bases lie together as given share a frame, and a fit that
+    pulls them apart or tilts the plant follows organs that moved. The
+    result is accepted when the mean of its fitness and its coverage (growth
+    lowers the one, decay the other, a misfit both) reaches ``min_fitness``
+    and its RMSE stays within ``max_rmse_fraction`` of the diagonal; when no
+    route's is, the base-anchor translation is returned, not accepted, with
+    the best route's figures and a :class:`~otmorph.errors.NumericalWarning`.
 
     Parameters
     ----------
@@ -277,6 +302,44 @@ def align_pair(
             f"over, {other.upright.as_aligned:.3f} as aligned"
         )
     if accepted(best):
+        # One set-up: where the bases lie together as given, the scans share the up axis and
+        # the base stays where and as it stands, so a fit that pulls the base, or the vertical
+        # through it, away follows organs that moved; a turn about that vertical passes.
+        up = up_index(up_axis)
+        horizontal = [axis for axis in range(3) if axis != up]
+        given_base = float(np.linalg.norm((anchor_source - anchor_target)[horizontal]))
+        apart = float(np.linalg.norm(anchor_source - anchor_target))  # heights too
+        one_set_up = apart <= SHARED_FRAME_BASES * max_distance
+        height = float(np.ptp(target[:, up]))
+
+        def base_offset(candidate: _Candidate) -> float:
+            stem = np.array([anchor_source, anchor_source + height * up_vector])
+            moved = apply_transform(stem, candidate.transform) - stem + anchor_source
+            return float(np.max(np.linalg.norm((moved - anchor_target)[:, horizontal], axis=1)))
+
+        keeping = [
+            candidate
+            for candidate in tried
+            if accepted(candidate)
+            and (not one_set_up or base_offset(candidate) <= given_base + max_distance)
+        ]
+        if not keeping:
+            given = _given_frame(
+                source,
+                target,
+                target_tree,
+                best,
+                base_offset(best),
+                given_base,
+                max_distance,
+                tried[-1].searched,
+                target_profile,
+                up_vector,
+            )
+            if given is not None:
+                return given
+        elif not any(candidate is best for candidate in keeping):
+            best = max(keeping, key=lambda c: (round(c.overlap, 3), c.route == "up-axis turns"))
         angle = float(angles[best.start]) if best.route == "up-axis turns" else 0.0
         return AlignmentResult(
             best.transform,
@@ -320,6 +383,43 @@ def align_pair(
         tried[-1].searched,
         best.upright,
         passed_over,
+    )
+
+
+def _given_frame(
+    source, target, target_tree, fit, fit_base, given_base, max_distance, starts, profile, up
+) -> AlignmentResult:
+    """The scan as given, where every accepted fit pulled its base or its vertical away; warns.
+
+    None where the scan stands upside down as given (then the bases lying
+    together says nothing about a shared frame).
+    """
+    upright = upright_test(source, profile, up)
+    if not upright.upright:
+        return None
+    _, fitness, rmse = _polish(source, target, target_tree, np.eye(4), max_distance, refit=False)
+    coverage = near_share(target, cKDTree(source), max_distance)
+    warnings.warn(
+        f"kept the given frame: the bases lie {given_base:.4g} apart as given, and the best "
+        f"fit ({fit.route}, overlap {fit.overlap:.3f} against {0.5 * (fitness + coverage):.3f} "
+        f"as given) would move the base, or the vertical through it, to {fit_base:.4g} from "
+        f"the predecessor's, more than the correspondence distance {max_distance:.4g} "
+        "farther: the scans share a frame and the fit follows organs that moved between "
+        "them. Set align: none for scans from one set-up",
+        NumericalWarning,
+        stacklevel=3,
+    )
+    return AlignmentResult(
+        np.eye(4),
+        fitness,
+        rmse,
+        True,
+        0.0,
+        coverage,
+        "given frame",
+        starts,
+        upright,
+        None,
     )
 
 
