@@ -22,13 +22,15 @@ Cases: the ci preset (four seeds, scans 1 → 2 and 2 → 3), the organ plants o
 :mod:`benchmarks.correspondence` (rosette, drooping, touching, parts; organ
 times 0 → 0.5 and 0.5 → 1), each organ plant again with a pot and its soil in
 both scans, and tomato4d's day pairs (subsampled to 40,000 points) where
-``../shared/data/tomato4d`` is present. tomato4d's true relative poses are not
-known: its scans are said to share one frame, but they overlap 0.33–0.50 as
-given and up to 0.90 after a rigid motion (days 1 → 3: a 140° turn with up
-tilted 42°, which may be the seedling's moving leaves rather than the plant
-moved), so its motions are measured against the pose found from the given
-frame (does every start give the same answer?). Beside each case, at the
-true pose (tomato4d: as given), the overlap that :func:`align_pair` scores
+``../shared/data/tomato4d`` is present. tomato4d's scans share one frame:
+its README says so, the base anchors of consecutive days lie 2.0–3.0 mm
+apart across the vertical as given, and the skeleton graphs its source
+repository (PRBonn/4d_plant_registration) publishes beside the same scans,
+in their coordinates, put the stem's foot of days 1 and 3 2.3 mm apart and
+the tip of the cotyledon both days show 2.8 mm apart across the vertical.
+They overlap only 0.33–0.50 there (the cotyledons swing, new leaves
+unfold), so the true pose is the given frame, as for the synthetic cases. Beside each
+case, at the true pose, the overlap that :func:`align_pair` scores
 (mean of the shares of either scan within 5 % of the diagonal of the other;
 it accepts from 0.5) and the upright test's margin (profile distance
 reversed − as aligned; positive: judged upright).
@@ -61,7 +63,6 @@ from otmorph.synthetic.plants import PlantModel, synthetic_scan  # noqa: E402
 
 OUTPUT = ROOT / "benchmarks" / "output"
 TOMATO_POINTS = 40_000
-MEASURED = "tomato4d"  # cases without a known true pose
 MAX_DISTANCE_FRACTION = 0.05  # align_pair's default
 RIGHT_DEGREES = 10.0
 RIGHT_DIAGONALS = 0.05
@@ -162,7 +163,6 @@ def run(motion_count: int, only: str | None, skip_tomato: bool) -> list[dict]:
             margin = test.reversed - test.as_aligned
         counts = {"right": 0, "wrong": 0, "stopped": 0}
         errors, times = [], []
-        reference = np.eye(4)  # later → earlier: the truth of the synthetic cases
         for motion in motions(motion_count, diagonal, seed=case_index):
             moved = apply_transform(later, motion)
             started = time.perf_counter()
@@ -170,12 +170,7 @@ def run(motion_count: int, only: str | None, skip_tomato: bool) -> list[dict]:
                 warnings.simplefilter("ignore")
                 result = align_pair(moved, earlier)
             times.append(time.perf_counter() - started)
-            if name.startswith(MEASURED) and not errors:  # the first motion: the identity
-                # real scans: their relative pose is not known (tomato4d's "one frame" overlaps
-                # 0.35 as given, 0.84-0.90 after a turn), so the motions are measured against
-                # the pose found from the given frame: the same answer from any start
-                reference = result.transform if result.accepted else np.eye(4)
-            recovered = np.linalg.inv(reference) @ result.transform @ motion
+            recovered = result.transform @ motion  # the truth: the identity
             cosine = (np.trace(recovered[:3, :3]) - 1) / 2
             angle = float(np.degrees(np.arccos(np.clip(cosine, -1, 1))))
             shift = float(np.linalg.norm(apply_transform(later, recovered) - later, axis=1).mean())
