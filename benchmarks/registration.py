@@ -21,7 +21,7 @@ onto the earlier one with the workflow's defaults. Each alignment is:
 Cases: the ci preset (four seeds, scans 1 → 2 and 2 → 3), the organ plants of
 :mod:`benchmarks.correspondence` (rosette, drooping, touching, parts; organ
 times 0 → 0.5 and 0.5 → 1), each organ plant again with a pot and its soil in
-both scans, and tomato4d's day pairs (subsampled to 40,000 points) where
+both scans, tomato4d's day pairs (subsampled to 40,000 points) where
 ``../shared/data/tomato4d`` is present. tomato4d's scans share one frame:
 its README says so, the base anchors of consecutive days lie 2.0–3.0 mm
 apart across the vertical as given, and the skeleton graphs its source
@@ -29,7 +29,11 @@ repository (PRBonn/4d_plant_registration) publishes beside the same scans,
 in their coordinates, put the stem's foot of days 1 and 3 2.3 mm apart and
 the tip of the cotyledon both days show 2.8 mm apart across the vertical.
 They overlap only 0.33–0.50 there (the cotyledons swing, new leaves
-unfold), so the true pose is the given frame, as for the synthetic cases. Beside each
+unfold), so the true pose is the given frame, as for the synthetic cases. And,
+last, a plant of this suite's own whose three top leaves nod and swing
+about the stem while a fourth unfolds (organ times 0 → 0.5 and 0.5 → 1,
+with and without a pot): the one-set-up failure of tomato4d, with a known
+truth. Beside each
 case, at the true pose, the overlap that :func:`align_pair` scores
 (mean of the shares of either scan within 5 % of the diagonal of the other;
 it accepts from 0.5) and the upright test's margin (profile distance
@@ -58,7 +62,7 @@ from benchmarks.correspondence import _drooping, _parts, _rosette, _touching  # 
 from otmorph.io.scans import load_scan  # noqa: E402
 from otmorph.plants.align import align_pair, apply_transform  # noqa: E402
 from otmorph.plants.rotation_search import near_share  # noqa: E402
-from otmorph.synthetic.organs import organ_scan  # noqa: E402
+from otmorph.synthetic.organs import Organ, organ_scan  # noqa: E402
 from otmorph.synthetic.plants import PlantModel, synthetic_scan  # noqa: E402
 
 OUTPUT = ROOT / "benchmarks" / "output"
@@ -126,7 +130,42 @@ def cases(skip_tomato: bool) -> list[tuple[str, np.ndarray, np.ndarray]]:
             days[day] = points
         for first, second in ((0, 1), (1, 3), (3, 5)):
             pairs.append((f"tomato4d days {first} → {second}", days[first], days[second]))
+    # last, so that the cases above keep their seeds: one set-up, leaves that nod and swing
+    organs = _nodding(9)
+    for pot in (False, True):
+        for first, second in ((0.0, 0.5), (0.5, 1.0)):
+            earlier = organ_scan(organs, first, 60, 0.02, seed=1)[0]
+            later = organ_scan(organs, second, 60, 0.02, seed=2)[0]
+            if pot:
+                earlier, later = with_pot(earlier, rng), with_pot(later, rng)
+            label = f"nodding{' in a pot' if pot else ''}, t {first} → {second}"
+            pairs.append((label, earlier, later))
     return pairs
+
+
+def _nodding(seed: int) -> list[Organ]:
+    """A young plant whose three top leaves nod (sleep movement) and swing about the stem."""
+    rng = np.random.default_rng([seed, 31])
+    organs = [Organ("stem", "stem", length=(2.5, 3.0), width=0.25, elevation=(1.5, 1.5))]
+    for index in range(3):
+        azimuth = 2.1 * index + rng.normal(0, 0.2)
+        swing = rng.uniform(0.8, 1.3) * rng.choice([-1, 1])
+        organs.append(
+            Organ(
+                f"leaf{index}",
+                "leaf",
+                parent="stem",
+                attach=0.9 + 0.05 * index,
+                length=(rng.uniform(4.5, 5.0), rng.uniform(5.5, 6.0)),
+                width=0.3,
+                elevation=(rng.uniform(0.3, 0.5), rng.uniform(-0.4, -0.1)),
+                azimuth=(azimuth, azimuth + swing),
+            )
+        )
+    organs.append(
+        Organ("new", "leaf", parent="stem", length=(0.0, 2.0), elevation=(1.0, 1.0), birth=0.3)
+    )
+    return organs
 
 
 def motions(count: int, size: float, seed: int) -> list[np.ndarray]:
