@@ -110,14 +110,7 @@ def cases(skip_tomato: bool) -> list[tuple[str, np.ndarray, np.ndarray]]:
         ("touching", _touching(7)),
         ("parts", _parts(8)),
     ):
-        for pot in (False, True):
-            for first, second in ((0.0, 0.5), (0.5, 1.0)):
-                earlier = organ_scan(organs, first, 60, 0.02, seed=1)[0]
-                later = organ_scan(organs, second, 60, 0.02, seed=2)[0]
-                if pot:
-                    earlier, later = with_pot(earlier, rng), with_pot(later, rng)
-                label = f"{name}{' in a pot' if pot else ''}, t {first} → {second}"
-                pairs.append((label, earlier, later))
+        pairs += organ_pairs(name, organs, rng)
     directory = ROOT.parent / "shared" / "data" / "tomato4d"
     if not skip_tomato and directory.is_dir():
         files = {0: "03-05.xyz", 1: "03-06.xyz", 3: "03-08.ply", 5: "03-10.ply"}
@@ -131,14 +124,20 @@ def cases(skip_tomato: bool) -> list[tuple[str, np.ndarray, np.ndarray]]:
         for first, second in ((0, 1), (1, 3), (3, 5)):
             pairs.append((f"tomato4d days {first} → {second}", days[first], days[second]))
     # last, so that the cases above keep their seeds: one set-up, leaves that nod and swing
-    organs = _nodding(9)
+    pairs += organ_pairs("nodding", _nodding(9), rng)
+    return pairs
+
+
+def organ_pairs(name: str, organs: list[Organ], rng) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """Organ times 0 → 0.5 and 0.5 → 1, bare and in a pot (its soil drawn from ``rng``)."""
+    pairs = []
     for pot in (False, True):
         for first, second in ((0.0, 0.5), (0.5, 1.0)):
             earlier = organ_scan(organs, first, 60, 0.02, seed=1)[0]
             later = organ_scan(organs, second, 60, 0.02, seed=2)[0]
             if pot:
                 earlier, later = with_pot(earlier, rng), with_pot(later, rng)
-            label = f"nodding{' in a pot' if pot else ''}, t {first} → {second}"
+            label = f"{name}{' in a pot' if pot else ''}, t {first} → {second}"
             pairs.append((label, earlier, later))
     return pairs
 
