@@ -29,12 +29,12 @@ repository (PRBonn/4d_plant_registration) publishes beside the same scans,
 in their coordinates, put the stem's foot of days 1 and 3 2.3 mm apart and
 the tip of the cotyledon both days show 2.8 mm apart across the vertical.
 They overlap only 0.33–0.50 there (the cotyledons swing, new leaves
-unfold), so the true pose is the given frame, as for the synthetic cases. And,
-last, a plant of this suite's own whose three top leaves nod and swing
+unfold), so the true pose is the given frame, as for the synthetic cases.
+And, last, a plant of this suite's own whose three top leaves nod and swing
 about the stem while a fourth unfolds (organ times 0 → 0.5 and 0.5 → 1,
-with and without a pot): the one-set-up failure of tomato4d, with a known
-truth. Beside each
-case, at the true pose, the overlap that :func:`align_pair` scores
+with and without a pot): organs swinging in one set-up, as tomato4d's, with
+a known truth. Beside each case, at the true pose, the overlap that
+:func:`align_pair` scores
 (mean of the shares of either scan within 5 % of the diagonal of the other;
 it accepts from 0.5) and the upright test's margin (profile distance
 reversed − as aligned; positive: judged upright).

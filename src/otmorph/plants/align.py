@@ -289,9 +289,7 @@ def align_pair(
         tried.append(refined([found.transform], "global search", len(starts) + found.candidates))
     # an upright result beats any upside-down one; the up-axis turns win ties: the user's
     # frame, where it works
-    best = max(
-        tried, key=lambda c: (c.upright.upright, round(c.overlap, 3), c.route == "up-axis turns")
-    )
+    best = max(tried, key=_rank)
     flipped = [c for c in tried if not c.upright.upright and c.overlap > best.overlap]
     passed_over = None
     if flipped:
@@ -339,7 +337,7 @@ def align_pair(
             if given is not None:
                 return given
         elif not any(candidate is best for candidate in keeping):
-            best = max(keeping, key=lambda c: (round(c.overlap, 3), c.route == "up-axis turns"))
+            best = max(keeping, key=_rank)
         angle = float(angles[best.start]) if best.route == "up-axis turns" else 0.0
         return AlignmentResult(
             best.transform,
@@ -357,8 +355,8 @@ def align_pair(
     _, anchor_fitness, _ = _polish(
         source, target, target_tree, anchor_only, max_distance, refit=False
     )
-    _, given_fitness, _ = _polish(source, target, target_tree, np.eye(4), max_distance, refit=False)
-    given_overlap = 0.5 * (given_fitness + near_share(target, cKDTree(source), max_distance))
+    given_fitness, _, given_coverage = _as_given(source, target, target_tree, max_distance)
+    given_overlap = 0.5 * (given_fitness + given_coverage)
     routes = ", ".join(candidate.route for candidate in tried)
     standing = "" if best.upright.upright else " and stands upside down (as every route's result)"
     warnings.warn(
@@ -386,6 +384,21 @@ def align_pair(
     )
 
 
+def _rank(candidate: _Candidate) -> tuple:
+    """Upright beats upside down, then overlap (to 10⁻³); the up-axis turns win ties."""
+    return (
+        candidate.upright.upright,
+        round(candidate.overlap, 3),
+        candidate.route == "up-axis turns",
+    )
+
+
+def _as_given(source, target, target_tree, max_distance) -> tuple[float, float, float]:
+    """Fitness, RMSE and coverage of ``source`` where it stands (no fit)."""
+    _, fitness, rmse = _polish(source, target, target_tree, np.eye(4), max_distance, refit=False)
+    return fitness, rmse, near_share(target, cKDTree(source), max_distance)
+
+
 def _given_frame(
     source, target, target_tree, fit, fit_base, given_base, max_distance, starts, profile, up
 ) -> AlignmentResult:
@@ -397,8 +410,7 @@ def _given_frame(
     upright = upright_test(source, profile, up)
     if not upright.upright:
         return None
-    _, fitness, rmse = _polish(source, target, target_tree, np.eye(4), max_distance, refit=False)
-    coverage = near_share(target, cKDTree(source), max_distance)
+    fitness, rmse, coverage = _as_given(source, target, target_tree, max_distance)
     warnings.warn(
         f"kept the given frame: the bases lie {given_base:.4g} apart as given, and the best "
         f"fit ({fit.route}, overlap {fit.overlap:.3f} against {0.5 * (fitness + coverage):.3f} "
