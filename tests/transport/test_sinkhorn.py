@@ -163,22 +163,80 @@ def test_the_taylor_relaxation_is_the_power_near_one_and_the_power_beyond(rng):
         assert (series > 0).all()
 
 
-def test_the_taylor_relaxation_converges_to_the_same_plan(rng):
-    from otmorph.transport._sinkhorn import _Kernel, _run_stages
+def test_the_accelerated_iterations_converge_to_the_same_plan(rng):
+    from otmorph.transport._sinkhorn import _epsilon_stages, _Kernel, _run_stages
 
     x = rng.normal(size=(600, 3))
     y = x * 1.3 + rng.normal(0, 0.05, size=(600, 3)) + 0.4
     support = knn_support(x, y, k=15)
     a, b = np.full(600, 1 / 600), np.full(600, 1 / 600)
-    epsilon = 0.05 * float(np.median(support.costs))
-    plans = {}
-    for taylor in (False, True):
-        with _Kernel.on_support(support, 1) as kernel:
-            run = _run_stages(
-                kernel, a, b, np.zeros(600), np.zeros(600), [epsilon], 1e-5, 50000, taylor
+    # the smaller ε is a sixth of the tomato4d segments' (0.008 of the median edge cost)
+    for factor, tol in ((0.05, 1e-5), (0.005, 1e-4)):
+        epsilon = factor * float(np.median(support.costs))
+        stages = _epsilon_stages(float(support.costs.max()), epsilon)
+        plans = {}
+        for accelerated in (False, True):
+            with _Kernel.on_support(support, 1) as kernel:
+                run = _run_stages(
+                    kernel, a, b, np.zeros(600), np.zeros(600), stages, tol, 50000, accelerated
+                )
+            assert run.error <= tol and run.stages[-1]["relaxation"] > 1.0
+            plans[accelerated] = np.exp(
+                (run.f[support.rows] + run.g[support.columns] - support.costs) / epsilon
             )
-        assert run.error <= 1e-5 and run.stages[-1]["relaxation"] > 1.0
-        plans[taylor] = np.exp(
-            (run.f[support.rows] + run.g[support.columns] - support.costs) / epsilon
-        )
-    assert np.abs(plans[True] - plans[False]).sum() < 1e-4
+        assert np.abs(plans[True] - plans[False]).sum() < 10 * tol
+
+
+def _relaxed_rate(plain_rate, omega):
+    """The slowest eigenvalue of the over-relaxed iteration by Young's relation (real branch)."""
+    # (λ + ω − 1)² = λ ω² θ with s = √λ: s² − ω √θ s + (ω − 1) = 0, the larger root
+    half = omega * np.sqrt(plain_rate) / 2
+    return (half + np.sqrt(half**2 - (omega - 1))) ** 2
+
+
+def test_a_relaxation_below_the_optimum_is_raised_to_it():
+    from otmorph.transport._sinkhorn import CHECK_EVERY, RAISE_WINDOW, _raised_relaxation
+
+    for plain_rate in (0.99, 0.999, 0.9999):
+        optimum = 2 / (1 + np.sqrt(1 - plain_rate))
+        for omega in (1.2, 1.6, optimum - 0.01):
+            rate = _relaxed_rate(plain_rate, omega)
+            history = list(0.05 * rate ** (CHECK_EVERY * np.arange(RAISE_WINDOW + 3)))
+            raised = _raised_relaxation(history, omega)
+            assert raised == pytest.approx(min(optimum, 1.99), abs=1e-6)
+            # too few checks at this ω: unchanged
+            assert _raised_relaxation(history[: RAISE_WINDOW - 1], omega) == omega
+
+
+def test_a_relaxation_is_not_raised_on_an_oscillating_error_and_never_lowered():
+    from otmorph.transport._sinkhorn import RAISE_WINDOW, _raised_relaxation
+
+    swinging = [0.01 * 0.9**k * (1.5 if k % 2 else 1.0) for k in range(RAISE_WINDOW)]
+    assert _raised_relaxation(swinging, 1.5) == 1.5
+    # a monotone decay at rate ω − 1 (ω above the optimum): the estimate is ω itself
+    for omega in (1.5, 1.9):
+        history = list(0.01 * (omega - 1) ** (10 * np.arange(RAISE_WINDOW)))
+        assert _raised_relaxation(history, omega) == pytest.approx(omega, abs=1e-9)
+    growing = [0.01 * 1.01**k for k in range(RAISE_WINDOW)]
+    assert _raised_relaxation(growing, 1.7) == 1.7
+
+
+def test_a_rescaled_kernel_takes_the_log_domain_update(rng):
+    from otmorph.transport._sinkhorn import _Kernel, _plain_update
+
+    x, y = rng.normal(size=(300, 3)), rng.normal(size=(400, 3))
+    support = knn_support(x, y, k=10)
+    a, b = np.full(300, 1 / 300), np.full(400, 1 / 400)
+    epsilon = 0.2 * float(np.median(support.costs))
+    f, g = rng.normal(0, epsilon, 300), rng.normal(0, epsilon, 400)
+    with _Kernel.on_support(support, 1) as kernel:
+        exact_f, exact_g = kernel.absorb(f, g, epsilon, np.log(a), np.log(b))
+        exact = kernel.matrix[0].toarray()
+        kernel.rescale(f, g, epsilon)
+        u, v = _plain_update(kernel, a, b)
+        scaled = (kernel.matrix[0].multiply(u[:, None]).multiply(v[None, :])).toarray()
+    np.testing.assert_allclose(scaled, exact, rtol=1e-9, atol=0)
+    np.testing.assert_allclose(f + epsilon * np.log(u), exact_f, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(g + epsilon * np.log(v), exact_g, rtol=0, atol=1e-12)
+    # the columns are fitted exactly, as by the log-domain update
+    assert np.allclose(scaled.sum(axis=0), b, rtol=1e-12)

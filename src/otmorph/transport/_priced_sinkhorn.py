@@ -14,8 +14,11 @@ So this route (multiscale Sinkhorn with Schmitzer's shielding):
    right down to the clusters' spread, so of the ε-scaling stages only those
    below the spread remain (50k → 180k tomato4d points: 150 iterations to
    1e-2 instead of 1,190 through 9 stages);
-3. sparse Sinkhorn (:mod:`otmorph.transport._sinkhorn`) to the marginal
-   error ``pricing_tol`` at the ε the gap asks for: the certified gap of a
+3. sparse Sinkhorn (:mod:`otmorph.transport._sinkhorn`, its accelerated
+   iterations: ω raised while the error's decay shows it low, carried from
+   run to run, absorption without logarithms; the three largest problems
+   of tomato4d days 3 → 5, 27k–71k × 60k–101k points, 49–72 s → 28–42 s)
+   to the marginal error ``pricing_tol`` at the ε the gap asks for: the certified gap of a
    plan at ε is about d ε per unit mass on d-dimensional clouds, so ε =
    ``max_gap`` × the coarse optimum / (4 × the mass), kept between
    ``epsilon_factor`` × the median edge cost and a sixteenth of that
@@ -194,11 +197,15 @@ def priced_sinkhorn(
     refinement = "not refined"
     x, y = problem.x, problem.y
     trees = None  # the clouds' k-d trees for local pricing, built when first needed
+    relaxation = 1.0  # ω, carried from run to run
     while True:  # one ε level
         priced_rounds = 0
         while True:  # pricing rounds at this ε
-            run, values = _logged_run(support, a, b, f, g, stages, pricing_tol, max_iter, threads)
+            run, values = _logged_run(
+                support, a, b, f, g, stages, pricing_tol, max_iter, threads, relaxation
+            )
             f, g, iterations = run.f, run.g, iterations + run.iterations
+            relaxation = run.record["relaxation"]  # the next run goes on from it
             rounds.append(run.record)
             stages = [epsilon]  # later runs start warm
             if run.error > pricing_tol:
@@ -223,8 +230,11 @@ def priced_sinkhorn(
             # repairing it can cost twice the optimum (synthetic segments), so a bound
             # taken there decides nothing (50k → 180k tomato4d points: 4.3 % at 1e-2, 1.3 %
             # after the polish, one certificate of 5 s saved).
-            run, values = _logged_run(support, a, b, f, g, stages, tol, max_iter, threads)
+            run, values = _logged_run(
+                support, a, b, f, g, stages, tol, max_iter, threads, relaxation
+            )
             f, g, iterations = run.f, run.g, iterations + run.iterations
+            relaxation = run.record["relaxation"]  # the next run goes on from it
             rounds.append(run.record)
             upper = feasible_plan_cost(x, y, a, b, support, values)
             if run.error > tol:
@@ -371,10 +381,13 @@ class _LoggedRun:
     record: dict  # what the round log keeps of it
 
 
-def _logged_run(support, a, b, f, g, stages, tol, max_iter, threads):
-    """Sinkhorn on ``support`` from (f, g) through ``stages`` to ``tol``; the run and its plan."""
+def _logged_run(support, a, b, f, g, stages, tol, max_iter, threads, relaxation=1.0):
+    """Sinkhorn on ``support`` from (f, g) through ``stages`` to ``tol``; the run and its plan.
+
+    ``relaxation``: the ω of the run before at the same ε, if any.
+    """
     with _Kernel.on_support(support, threads) as kernel:
-        run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter, taylor_relaxation=True)
+        run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter, True, relaxation)
     epsilon = stages[-1]
     values = np.exp((run.f[support.rows] + run.g[support.columns] - support.costs) / epsilon)
     record = {
@@ -382,6 +395,7 @@ def _logged_run(support, a, b, f, g, stages, tol, max_iter, threads):
         "edges": len(support.rows),
         "iterations": run.iterations,
         "marginal_error": run.error,
+        "relaxation": float(run.stages[-1]["relaxation"]),
     }
     return _LoggedRun(run.f, run.g, run.iterations, run.error, record), values
 

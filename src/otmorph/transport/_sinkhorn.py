@@ -231,13 +231,22 @@ class _StagesRun:
     error: float
 
 
-def _run_stages(kernel, a, b, f, g, stages, tol, max_iter, taylor_relaxation=False) -> _StagesRun:
+def _run_stages(
+    kernel, a, b, f, g, stages, tol, max_iter, accelerated=False, relaxation=1.0
+) -> _StagesRun:
     """Scaling iterations from potentials (f, g) through the ε ``stages``, each warm-started.
 
     The last stage runs to the marginal error ``tol``, the earlier ones to
     max(tol, 1e-2); ``max_iter`` bounds the iterations of all stages together.
-    ``taylor_relaxation``: over-relax by the power's Taylor series where the
-    update is small (see :func:`_scaling_update`).
+    ``accelerated`` (the priced route; off for :func:`sparse_sinkhorn`, whose
+    recorded plans would change in the last bits): over-relax by the power's
+    Taylor series where the update is small (:func:`_scaling_update`), raise ω
+    while the error's decay shows it too low (:func:`_raised_relaxation`), and
+    absorb scalings that leave the safe range without logarithms
+    (:meth:`_Kernel.rescale`, then :func:`_plain_update`). ``relaxation``:
+    the ω the last stage starts from, where a run goes on from an earlier
+    one's potentials at its ε (its ω holds for the slowest modes, which a few
+    added edges hardly change).
     """
     n, m = len(a), len(b)
     log_a, log_b = np.log(a), np.log(b)
@@ -247,7 +256,8 @@ def _run_stages(kernel, a, b, f, g, stages, tol, max_iter, taylor_relaxation=Fal
     for stage_epsilon in stages:
         final = stage_epsilon == epsilon
         stage_tol = tol if final else max(tol, 1e-2)
-        omega, history = 1.0, []
+        omega = relaxation if final else 1.0
+        history, since = [], 0  # since: checks when ω was last set
         f, g = kernel.absorb(f, g, stage_epsilon, log_a, log_b)
         absorptions += 1
         u, v = np.ones(n), np.ones(m)
@@ -261,27 +271,35 @@ def _run_stages(kernel, a, b, f, g, stages, tol, max_iter, taylor_relaxation=Fal
                 if error <= stage_tol:
                     break
                 history.append(error)
-                omega = _relaxation(history, omega)
+                relaxed = _relaxation(history, omega)
+                if accelerated and relaxed == omega > 1.0:
+                    relaxed = _raised_relaxation(history[since:], omega)
+                if relaxed != omega:
+                    omega, since = relaxed, len(history)
             iterations += 1
-            u_next = _scaling_update(u, a, product_u, omega, taylor_relaxation)
+            u_next = _scaling_update(u, a, product_u, omega, accelerated)
             v_next = product_v = None
             if u_next is not None:
                 product_v = kernel.times(kernel.transpose, u_next)
-                v_next = _scaling_update(v, b, product_v, omega, taylor_relaxation)
+                v_next = _scaling_update(v, b, product_v, omega, accelerated)
             if v_next is None or _too_large(u_next) or _too_large(v_next):
                 # Scalings left the safe range (or K v has a zero): move them into the
-                # potentials and restart from u = v = 1 with an exact log-domain update.
+                # potentials and restart with one plain update, exact in the log domain.
+                # Accelerated, from scalings that are finite, the same update is taken
+                # on the kernel of the moved potentials, without logarithms (rows or
+                # columns it leaves without mass fall back to the log domain).
                 if v_next is not None:
                     u, v = u_next, v_next
-                f, g = kernel.absorb(
-                    f + stage_epsilon * np.log(u),
-                    g + stage_epsilon * np.log(v),
-                    stage_epsilon,
-                    log_a,
-                    log_b,
-                )
+                f, g = f + stage_epsilon * np.log(u), g + stage_epsilon * np.log(v)
+                plain = None
+                if accelerated and v_next is not None and _finite(u, v):
+                    kernel.rescale(f, g, stage_epsilon)
+                    plain = _plain_update(kernel, a, b)
+                if plain is None:
+                    f, g = kernel.absorb(f, g, stage_epsilon, log_a, log_b)
+                    plain = np.ones(n), np.ones(m)
                 absorptions += 1
-                u, v = np.ones(n), np.ones(m)
+                u, v = plain
                 product_u = kernel.times(kernel.matrix, v)
                 continue
             u, v = u_next, v_next
@@ -375,10 +393,22 @@ class _Kernel:
             self.columns_by_column,
         )
         g = v * epsilon
+        self.rescale(f, g, epsilon)
+        return f, g
+
+    def rescale(self, f, g, epsilon) -> None:
+        """K for the potentials (f, g) as they are: one exponential per edge.
+
+        With the plain update that follows it (:func:`_plain_update`) a quarter
+        of :meth:`absorb`'s cost (60k × 101k tomato4d points, 2M edges: 0.035
+        against 0.14 s). At small ε scalings leave the safe range every few
+        dozen iterations, and the log-domain updates took half the time (71k ×
+        60k points at ε = 0.008 of the median edge cost: 97 in 2,760 iterations,
+        8.7 of 18.5 s).
+        """
         values = np.exp((f[self.rows] + g[self.columns] - self.costs) / epsilon)
         _set_values(self.matrix, values)
         _set_values(self.transpose, values[self.by_column])
-        return f, g
 
 
 def _row_blocks(indices, pointer, width, threads) -> list[sparse.csr_matrix]:
@@ -440,6 +470,26 @@ def _scaling_update(scaling, marginal, product, omega, taylor=False):
     return relaxed
 
 
+def _plain_update(kernel, a, b):
+    """u = a / K 1, then v = b / Kᵀ u: :meth:`_Kernel.absorb`'s update, with scalings.
+
+    ``None`` where K 1 or Kᵀ u has a zero.
+    """
+    product = kernel.times(kernel.matrix, np.ones(len(b)))
+    if not np.all(product > 0):
+        return None
+    u = a / product
+    product = kernel.times(kernel.transpose, u)
+    if not np.all(product > 0):
+        return None
+    return u, b / product
+
+
+def _finite(u, v) -> bool:
+    """Whether both scalings are finite and positive (their logarithms finite)."""
+    return bool(np.all(np.isfinite(u) & (u > 0)) and np.all(np.isfinite(v) & (v > 0)))
+
+
 def _too_large(scaling) -> bool:
     return not (scaling.max() < SAFE_SCALING and scaling.min() > 1.0 / SAFE_SCALING)
 
@@ -470,6 +520,44 @@ def _relaxation(history: list[float], omega: float) -> float:
         if 0 < rate < 1:
             return float(min(MAX_RELAXATION, 2.0 / (1.0 + np.sqrt(1.0 - rate))))
     return omega
+
+
+# checks (of CHECK_EVERY iterations) of monotone decay that re-estimate ω
+RAISE_WINDOW = 10
+
+
+def _raised_relaxation(history: list[float], omega: float) -> float:
+    """ω re-estimated from the decay of the error at ω; never lower than ``omega``.
+
+    ``history`` holds the errors checked since ω was set (``omega`` is
+    returned while there are fewer than ``RAISE_WINDOW``). Sinkhorn's slowest
+    modes set in late: ω from the first 200 iterations (:func:`_relaxation`)
+    can be far below the optimum at small ε (71k × 60k tomato4d points: ω =
+    1.93, 5,700 iterations from marginal error 1e-2 to 1e-3; re-estimated,
+    1.99 and 2,760). Near a fixed point the relaxed iteration's eigenvalues λ
+    follow from the plain one's θ by Young's relation (λ + ω − 1)² = λ ω² θ.
+    Below the optimal ω the slowest λ is real and the error decays
+    monotonically, so λ measured over the last ``RAISE_WINDOW`` checks gives θ
+    and the optimal ω = 2 / (1 + √(1 − θ)) (capped at 1.99). Above it λ is
+    complex, of modulus ω − 1, and the error oscillates: no raise. Far from
+    the fixed point the relation can promise too much: on a 50k × 180k
+    tomato4d problem a raise at marginal error 0.015 diverged, and
+    :func:`_relaxation` started again from ω = 1 (1,570 iterations to 1e-2
+    instead of 290). Two ways of judging a raise by the decay after it were
+    tried and lost more elsewhere than they saved there (``docs/benchmarks.md``).
+    """
+    if len(history) < RAISE_WINDOW:
+        return omega
+    window = history[-RAISE_WINDOW:]
+    if any(later > earlier for earlier, later in itertools.pairwise(window)):
+        return omega
+    rate = (window[-1] / window[0]) ** (1.0 / ((RAISE_WINDOW - 1) * CHECK_EVERY))
+    if not 0 < rate < 1:
+        return omega
+    plain = (rate + omega - 1.0) ** 2 / (rate * omega**2)
+    if not plain < 1:
+        return omega
+    return float(max(omega, min(MAX_RELAXATION, 2.0 / (1.0 + np.sqrt(1.0 - plain)))))
 
 
 def _epsilon_stages(largest_cost: float, epsilon: float) -> list[float]:
