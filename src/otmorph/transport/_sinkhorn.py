@@ -543,8 +543,9 @@ def _raised_relaxation(history: list[float], omega: float) -> float:
     the fixed point the relation can promise too much: on a 50k × 180k
     tomato4d problem a raise at marginal error 0.015 diverged, and
     :func:`_relaxation` started again from ω = 1 (1,570 iterations to 1e-2
-    instead of 290). Two ways of judging a raise by the decay after it were
-    tried and lost more elsewhere than they saved there (``docs/benchmarks.md``).
+    instead of 290). Three rules that judge a raise by the decay after it
+    were tried and lost more elsewhere than they saved there
+    (``docs/benchmarks.md``).
     """
     if len(history) < RAISE_WINDOW:
         return omega
