@@ -475,14 +475,12 @@ def _plain_update(kernel, a, b):
 
     ``None`` where K 1 or Kᵀ u has a zero.
     """
-    product = kernel.times(kernel.matrix, np.ones(len(b)))
-    if not np.all(product > 0):
+    u, v = np.ones(len(a)), np.ones(len(b))
+    u = _scaling_update(u, a, kernel.times(kernel.matrix, v), 1.0)
+    if u is None:
         return None
-    u = a / product
-    product = kernel.times(kernel.transpose, u)
-    if not np.all(product > 0):
-        return None
-    return u, b / product
+    v = _scaling_update(v, b, kernel.times(kernel.transpose, u), 1.0)
+    return None if v is None else (u, v)
 
 
 def _finite(u, v) -> bool:
@@ -518,8 +516,13 @@ def _relaxation(history: list[float], omega: float) -> float:
     if omega == 1.0 and len(history) >= 20:
         rate = (history[-1] / history[-11]) ** (1.0 / (10 * CHECK_EVERY))
         if 0 < rate < 1:
-            return float(min(MAX_RELAXATION, 2.0 / (1.0 + np.sqrt(1.0 - rate))))
+            return _optimal_relaxation(rate)
     return omega
+
+
+def _optimal_relaxation(plain_rate: float) -> float:
+    """ω = 2 / (1 + √(1 − θ)) for the plain iteration's rate θ, capped at ``MAX_RELAXATION``."""
+    return float(min(MAX_RELAXATION, 2.0 / (1.0 + np.sqrt(1.0 - plain_rate))))
 
 
 # checks (of CHECK_EVERY iterations) of monotone decay that re-estimate ω
@@ -558,7 +561,7 @@ def _raised_relaxation(history: list[float], omega: float) -> float:
     plain = (rate + omega - 1.0) ** 2 / (rate * omega**2)
     if not plain < 1:
         return omega
-    return float(max(omega, min(MAX_RELAXATION, 2.0 / (1.0 + np.sqrt(1.0 - plain)))))
+    return max(omega, _optimal_relaxation(plain))
 
 
 def _epsilon_stages(largest_cost: float, epsilon: float) -> list[float]:
