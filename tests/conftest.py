@@ -4,6 +4,11 @@ from __future__ import annotations
 
 import os
 
+# First, before numpy: importing otmorph pins numpy's and OpenBLAS's kernels
+# (otmorph.portable_kernels), so this process writes the bytes the goldens hold.
+import otmorph  # noqa: F401
+
+# isort: split
 import numpy as np
 import pytest
 
@@ -11,7 +16,16 @@ from tests.goldens import ROOT, run_snakemake
 
 TOMATO = ROOT.parent / "shared" / "data" / "tomato4d"
 
-__all__ = ["ROOT", "TOMATO", "run_snakemake"]
+__all__ = ["GOLDEN_REPORTS", "ROOT", "TOMATO", "run_snakemake"]
+
+# Golden mismatches, printed again at the very end of the run, where a CI log's tail has them.
+GOLDEN_REPORTS: list[str] = []
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    for report in GOLDEN_REPORTS:
+        terminalreporter.write_sep("=", "golden checksums that differ")
+        terminalreporter.write_line(report)
 
 
 @pytest.fixture

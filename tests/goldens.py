@@ -5,16 +5,16 @@ in a temporary folder and rewrites this machine's golden file; review the
 diff before committing it. ``tests/workflow/test_default_run.py`` runs the same
 workflow and compares every artifact with them.
 
-One golden file per floating-point behaviour. numpy picks its transcendental
-kernels (exp, log, sin …) by the CPU's instruction sets at run time, and
-OpenBLAS its matrix kernels, so the same code, versions and seeds write other
-last bits on other CPUs: every artifact down to the synthetic scans' truth
-differed between the AVX-512 machines the first goldens were recorded on and
-an AVX2-only AMD EPYC. A run is deterministic on one kind of machine, and
-that is what the goldens check. :func:`machine_fingerprint` hashes the
-results of those kernels on fixed inputs; ``ci.<fingerprint>.sha256`` holds
-the goldens of the machines that share it, and ``ci.sha256`` (recorded before
-fingerprints existed) serves every other machine.
+The same code, versions and seeds write other last bits on other CPUs where
+numpy or OpenBLAS pick their kernels by instruction set at run time; otmorph
+pins those kernels to x86-64-v3 (:mod:`otmorph.portable_kernels`), so AVX-512
+and AVX2-only machines write the same bytes and ``ci.sha256`` serves both.
+:func:`machine_fingerprint` hashes the results of those kernels on fixed
+inputs, and ``ci.sha256`` names the fingerprint it was recorded under. A machine
+that still rounds differently (no AVX2, another architecture, the pinning
+turned off) is held to ``ci.<fingerprint>.sha256`` once one is recorded there
+with ``make goldens``; until then it is compared with ``ci.sha256`` and the
+failure lists its fingerprint and the checksums that differ.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from otmorph.io.artifacts import sha256_file
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN_DIRECTORY = ROOT / "tests" / "goldens"
-UNFINGERPRINTED_GOLDEN_FILE = GOLDEN_DIRECTORY / "ci.sha256"
+DEFAULT_GOLDEN_FILE = GOLDEN_DIRECTORY / "ci.sha256"
 # Logs hold timings and Snakemake's bookkeeping is its own; everything else is an artifact.
 EXCLUDED_TOP_FOLDERS = ("results/logs",)
 # Offscreen renders (GL rasterisation may differ between Mesa builds) are checked by
@@ -121,9 +121,20 @@ def machine_fingerprint() -> str:
 
 
 def golden_file(fingerprint: str | None = None) -> Path:
-    """This machine's golden file: its fingerprint's if recorded, else the unfingerprinted one."""
+    """This machine's golden file: its fingerprint's if recorded, else ``ci.sha256``."""
     fingerprinted = GOLDEN_DIRECTORY / f"ci.{fingerprint or machine_fingerprint()}.sha256"
-    return fingerprinted if fingerprinted.exists() else UNFINGERPRINTED_GOLDEN_FILE
+    return fingerprinted if fingerprinted.exists() else DEFAULT_GOLDEN_FILE
+
+
+def recorded_fingerprint(path: Path = DEFAULT_GOLDEN_FILE) -> str | None:
+    """The machine fingerprint named in a golden file's header; None where it names none."""
+    if not path.exists():
+        return None
+    first = path.read_text(encoding="utf-8").partition("\n")[0]
+    words = first.split()
+    if first.startswith("# machine fingerprint") and len(words) > 3:
+        return words[3].rstrip(":")
+    return None
 
 
 def read_goldens() -> dict[str, str]:
@@ -137,15 +148,46 @@ def read_goldens() -> dict[str, str]:
     return goldens
 
 
-def write_goldens(checksums: dict[str, str]) -> Path:
-    """Write ``checksums`` to ``ci.<this machine's fingerprint>.sha256``; returns its path."""
+def machine_description() -> str:
+    """Fingerprint, numpy version and the SIMD levels numpy uses here, for headers and reports."""
     import numpy as np
 
-    fingerprint = machine_fingerprint()
-    path = GOLDEN_DIRECTORY / f"ci.{fingerprint}.sha256"
     features = np._core._multiarray_umath.__cpu_features__
     found = " ".join(name for name in ("X86_V2", "X86_V3", "X86_V4") if features.get(name))
-    header = f"# machine fingerprint {fingerprint}: numpy {np.__version__}, SIMD {found or '-'}"
+    return (
+        f"machine fingerprint {machine_fingerprint()}: numpy {np.__version__}, SIMD {found or '-'}"
+    )
+
+
+def mismatch_report(goldens: dict[str, str], checksums: dict[str, str]) -> str:
+    """What differs from the goldens, with this machine's checksums, ready to record."""
+    differing = sorted(
+        name for name in set(goldens) | set(checksums) if goldens.get(name) != checksums.get(name)
+    )
+    if not differing:
+        return ""
+    lines = [
+        f"{len(differing)} artifacts differ from {golden_file().relative_to(ROOT)} "
+        f"({len(goldens)} goldens) on this machine ({machine_description()}); its checksums:"
+    ]
+    lines += [f"{checksums.get(name, '-' * 64)}  {name}" for name in differing]
+    return "\n".join(lines)
+
+
+def write_goldens(checksums: dict[str, str]) -> Path:
+    """Write ``checksums`` to this machine's golden file; returns its path.
+
+    ``ci.sha256`` where this machine has its recorded fingerprint (or it names
+    none), else ``ci.<fingerprint>.sha256``.
+    """
+    fingerprint = machine_fingerprint()
+    recorded = recorded_fingerprint()
+    path = (
+        DEFAULT_GOLDEN_FILE
+        if recorded in (None, fingerprint)
+        else GOLDEN_DIRECTORY / f"ci.{fingerprint}.sha256"
+    )
+    header = f"# {machine_description()}"
     lines = [header] + [f"{digest}  {relative}" for relative, digest in sorted(checksums.items())]
     GOLDEN_DIRECTORY.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
@@ -163,12 +205,9 @@ def main() -> None:
         path = write_goldens(checksums)
         print(f"wrote {len(checksums)} checksums to {path.relative_to(ROOT)}")
         return
-    goldens = read_goldens()
-    differing = sorted(
-        k for k in set(goldens) | set(checksums) if goldens.get(k) != checksums.get(k)
-    )
-    print("\n".join(differing) if differing else f"all {len(goldens)} checksums match")
-    sys.exit(1 if differing else 0)
+    report = mismatch_report(read_goldens(), checksums)
+    print(report or f"all {len(checksums)} checksums match")
+    sys.exit(1 if report else 0)
 
 
 if __name__ == "__main__":

@@ -10,12 +10,16 @@ Two branches share one transport core:
 
 import os
 
+from otmorph import portable_kernels as _portable_kernels
+
 # A BLAS reduction split over threads rounds differently with the thread count, so
 # artifacts would depend on the machine's cores; otmorph's BLAS work is small (3 × 3
 # maps, covariances, W2 costs of ≤ 400 points). Effective when otmorph is imported
 # before numpy, as the workflow's scripts and the ``otmorph`` command do; set the
 # variable yourself to override.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+# The same kernels on AVX-512 and AVX2 machines, so one set of artifacts holds on both.
+_portable_kernels.pin_portable_kernels()
 
 
 def _register_shader_definitions() -> None:

@@ -7,8 +7,8 @@ import pytest
 
 from otmorph.io.artifacts import read_json, read_npz
 from otmorph.io.ply import read_ply_vertices
-from tests.conftest import ROOT, run_snakemake
-from tests.goldens import artifact_checksums, read_goldens
+from tests.conftest import GOLDEN_REPORTS, ROOT, run_snakemake
+from tests.goldens import artifact_checksums, mismatch_report, read_goldens
 from tests.workflow.conftest import INTERRUPTIONS
 
 pytestmark = pytest.mark.workflow
@@ -22,10 +22,10 @@ def test_every_artifact_matches_its_golden_checksum(default_run):
     goldens = read_goldens()
     checksums = artifact_checksums(default_run)
     assert sorted(checksums) == sorted(goldens), "artifact set changed; run `make goldens`"
-    differing = [name for name in goldens if goldens[name] != checksums[name]]
-    assert not differing, (
-        f"checksums differ (regenerate on purpose with `make goldens`): {differing}"
-    )
+    report = mismatch_report(goldens, checksums)
+    if report:
+        GOLDEN_REPORTS.append(report)  # repeated at the end of the session's output
+    assert not report, f"regenerate on purpose with `make goldens`; {report}"
 
 
 def test_goldens_cover_every_stage(default_run):
