@@ -67,6 +67,8 @@ def test_pricing_adds_the_pairs_the_raw_support_lacks(rng):
     unpriced = priced_sinkhorn(x, y, guide="none", max_rounds=0)
     assert unpriced.diagnostics["priced_edges"] == 0
     assert unpriced.diagnostics["refinement"] == "not refined"
+    # no ε can follow: polished although its gap was seen beforehand to miss max_gap
+    assert unpriced.marginal_error <= 1e-3 and unpriced.diagnostics["converged"]
     assert priced.diagnostics["priced_edges"] > 0 and priced.diagnostics["rounds"] > 2
     assert priced.diagnostics["refinement"] in (
         "within max_gap",
@@ -91,9 +93,34 @@ def test_pricing_adds_the_pairs_the_raw_support_lacks(rng):
     assert all(
         later["epsilon"] == earlier["epsilon"] / 2 for earlier, later in itertools.pairwise(levels)
     )
+    # an ε whose gap, certified before the polish, misses max_gap is not polished; the last is
+    assert [level["upper_bound"] is None for level in levels] == [True] * 4 + [False]
+    assert all(level["estimated_gap"] > 0 for level in levels)
+    assert stopped.marginal_error <= 1e-3 and stopped.diagnostics["converged"]
     # the best lower bound of any round is kept; the final plan is certified once more
     lowers = [level["lower_bound"] for level in levels]
     assert lowers == sorted(lowers) and stopped.diagnostics["lower_bound"] >= lowers[-1]
+
+
+@pytest.mark.parametrize("guide", ["coarse", "none"])
+def test_a_gap_out_of_reach_ends_on_the_last_polished_plan(rng, guide):
+    """Pairs priced after the last run are left out (they once broke the returned plan)."""
+    x, y = _turned_leaf(rng, 700, 900)
+    a, b = np.full(700, 1 / 700), np.full(900, 1 / 900)
+    optimum = ot.emd2(a, b, ot.dist(x, y), numItermax=10**7)
+    result = priced_sinkhorn(x, y, max_gap=0.0, guide=guide, coarse_clusters=200)
+    diagnostics = result.diagnostics
+    assert diagnostics["refinement"] in ("settled", "no pair prices below zero")
+    assert diagnostics["converged"] and result.marginal_error <= 1e-3
+    assert result.plan.nnz <= diagnostics["support_edges"]
+    plan = result.plan.toarray()
+    assert np.abs(plan.sum(axis=1) - a).sum() + np.abs(plan.sum(axis=0) - b).sum() <= 1e-3
+    assert (
+        diagnostics["lower_bound"]
+        <= optimum * (1 + 1e-9)
+        <= diagnostics["upper_bound"] * (1 + 2e-9)
+    )
+    assert result.cost == pytest.approx(float(np.sum(plan * ot.dist(x, y))), rel=1e-9)
 
 
 def test_the_feasible_plan_cost_is_the_cost_of_a_plan_that_meets_its_marginals(rng):

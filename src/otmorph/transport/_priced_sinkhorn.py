@@ -29,13 +29,18 @@ So this route (multiscale Sinkhorn with Schmitzer's shielding):
    k-d tree queries) and the pairs of negative reduced cost C_ij − f_i − g_j
    join the support; Sinkhorn goes on warm while a round adds more than 1 %
    of the edges;
-5. settled locally, a run on to the marginal error ``tol`` (the plan handed
-   on), then the certificate (below), whose two c-transforms also give
-   every point's globally least reduced-cost partner: those pricing below
-   zero join the support (global pricing). Within ``max_gap`` the solve
-   ends; a global round adding more than 1 % of the edges goes back to 3;
-   else what is left is the entropic blur, and ε is halved (not below the
-   sixteenth), warm.
+5. settled locally, the certificate's lower bound (below), whose two
+   c-transforms also give every point's globally least reduced-cost
+   partner: those pricing below zero join the support (global pricing), and
+   a global round adding more than 1 % of the edges goes back to 3. Settled,
+   the lower bound is mostly set by ε and moves little in a polish, so where
+   the plan's cost already misses ``max_gap`` against it, no polish: ε goes
+   down at once, warm; else a run on to the marginal error ``tol`` (the plan
+   handed on) gives the upper bound, and where that misses ``max_gap`` the
+   polished potentials are certified again. Within ``max_gap`` the solve
+   ends; else, settled, what is left is the entropic blur, about
+   proportional to ε, and ε is halved as often as the gap seen asks for (at
+   least once, not below the sixteenth).
 
 The certificate. Lower bound: the double c-transform bound of g
 (:func:`squared_euclidean_lower_bound`), valid over *all* pairs; the best
@@ -199,18 +204,19 @@ def priced_sinkhorn(
     trees = None  # the clouds' k-d trees for local pricing, built when first needed
     relaxation = 1.0  # ω, carried from run to run
     while True:  # one ε level
-        priced_rounds = 0
+        priced_rounds, level_upper, estimate = 0, None, None
         while True:  # pricing rounds at this ε
             run, values = _logged_run(
                 support, a, b, f, g, stages, pricing_tol, max_iter, threads, relaxation
             )
             f, g, iterations = run.f, run.g, iterations + run.iterations
+            plan_support = support  # the support ``values`` lives on
             relaxation = run.record["relaxation"]  # the next run goes on from it
             rounds.append(run.record)
             stages = [epsilon]  # later runs start warm
             if run.error > pricing_tol:
                 refinement = "not converged"
-                upper = feasible_plan_cost(x, y, a, b, support, values)
+                upper = level_upper = feasible_plan_cost(x, y, a, b, support, values)
                 break
             if priced_rounds < max_rounds:
                 # local pricing first: the pairs near where each point's mass goes now
@@ -224,24 +230,50 @@ def priced_sinkhorn(
                     priced_rounds += 1
                     support = grown
                     continue
-            # Settled locally (or no rounds left): polish to tol, then certify over all
-            # pairs, which prices over all pairs too. The certificate waits for the polish:
-            # at pricing_tol the marginal error sits in the slowest, widest modes, and
-            # repairing it can cost twice the optimum (synthetic segments), so a bound
-            # taken there decides nothing (50k → 180k tomato4d points: 4.3 % at 1e-2, 1.3 %
-            # after the polish, one certificate of 5 s saved).
+            # Settled locally (or no rounds left). Certified here, at pricing_tol: settled,
+            # the lower bound is mostly set by ε and moves little in the polish (a tomato4d
+            # segment: 4.524 before, 4.522 after), and with the plan's cost it says whether
+            # this ε can reach max_gap at all. Where it cannot, the polish to tol is skipped
+            # and ε goes down (the three largest problems of tomato4d days 3 → 5 were
+            # polished at 2 or 3 ε, 800–1,700 iterations each time, for one plan). Taken
+            # after fewer iterations the bound can be far lower (whole clouds, first priced at
+            # 10 × pricing_tol: 165.0 against 170.5 after the polish), so where the polished
+            # plan misses max_gap, its potentials are certified once more.
+            bound = certificate(x, y, a, b, g, detrend=True)
+            lower = max(lower, bound.lower_bound)
+            estimate = relative_gap(_normalised_cost(support, values, a), lower)
+            rounds[-1].update(lower_bound=lower, estimated_gap=estimate)
+            slack = PRICING_TOLERANCE * float(np.sum(values * support.costs))
+            # the certificate's minimisers are the globally least reduced-cost pairs
+            if estimate > max_gap and max_rounds:
+                refinement = "stopped at max_rounds"
+                if priced_rounds < max_rounds:
+                    found = _below_zero(x, y, f, g, bound.rows, bound.columns, slack)
+                    grown = with_pairs(support, *found, x, y)
+                    added = len(grown.rows) - len(support.rows)
+                    rounds[-1]["priced"] = added
+                    priced_rounds += 1
+                    support = grown
+                    if added > SETTLED_SHARE * len(support.rows):
+                        continue
+                    refinement = "settled" if added else "no pair prices below zero"
+                if epsilon > smallest:  # a later ε polishes; this one cannot reach max_gap
+                    break
+            # the plan handed on, and the upper bound: polished to tol
             run, values = _logged_run(
                 support, a, b, f, g, stages, tol, max_iter, threads, relaxation
             )
             f, g, iterations = run.f, run.g, iterations + run.iterations
+            plan_support = support  # the support ``values`` lives on
             relaxation = run.record["relaxation"]  # the next run goes on from it
             rounds.append(run.record)
-            upper = feasible_plan_cost(x, y, a, b, support, values)
+            upper = level_upper = feasible_plan_cost(x, y, a, b, support, values)
             if run.error > tol:
                 refinement = "not converged"
                 break
-            bound = certificate(x, y, a, b, g, detrend=True)
-            lower = max(lower, bound.lower_bound)
+            if relative_gap(upper, lower) > max_gap:
+                bound = certificate(x, y, a, b, g, detrend=True)
+                lower = max(lower, bound.lower_bound)
             rounds[-1].update(lower_bound=lower, upper_bound=upper)
             if relative_gap(upper, lower) <= max_gap:
                 refinement = "within max_gap"
@@ -249,8 +281,6 @@ def priced_sinkhorn(
             if priced_rounds >= max_rounds:
                 refinement = "stopped at max_rounds" if max_rounds else "not refined"
                 break
-            # the certificate's minimisers are the globally least reduced-cost pairs
-            slack = PRICING_TOLERANCE * float(np.sum(values * support.costs))
             found = _below_zero(x, y, f, g, bound.rows, bound.columns, slack)
             grown = with_pairs(support, *found, x, y)
             added = len(grown.rows) - len(support.rows)
@@ -261,34 +291,45 @@ def priced_sinkhorn(
                 continue
             refinement = "settled" if added else "no pair prices below zero"
             break
-        levels.append({"epsilon": float(epsilon), "lower_bound": lower, "upper_bound": upper})
+        levels.append(
+            {
+                "epsilon": float(epsilon),
+                "lower_bound": lower,
+                "upper_bound": level_upper,  # None: no plan polished at this ε
+                "estimated_gap": estimate,
+            }
+        )
         if refinement in ("within max_gap", "not converged", "not refined"):
             break
         if epsilon <= smallest:
             break
-        # what the support lacked is priced in: the entropic blur is what remains, so halve
-        # ε and go on from the same potentials
-        epsilon = max(epsilon / 2, smallest)
+        # what the support lacked is priced in: the entropic blur is what remains, and it is
+        # about proportional to ε, so halve ε as often as the gap seen here asks for (at least
+        # once) and go on from the same potentials
+        seen = estimate if level_upper is None else relative_gap(level_upper, lower)
+        epsilon = max(epsilon / 2 ** _halvings(seen, max_gap), smallest)
         stages = [epsilon]
     if refinement == "not converged":  # every other end certified the last potentials
         lower = max(lower, certificate(x, y, a, b, g, detrend=True).lower_bound)
     gap = relative_gap(upper, lower)
     converged = run.error <= tol
-    row_error = np.abs(np.bincount(support.rows, values, n) - a).sum()
-    column_error = np.abs(np.bincount(support.columns, values, m) - b).sum()
+    # Pairs priced after the last run (settled at the last ε) are left out: no plan uses them.
+    rows, columns, costs = plan_support.rows, plan_support.columns, plan_support.costs
+    row_error = np.abs(np.bincount(rows, values, n) - a).sum()
+    column_error = np.abs(np.bincount(columns, values, m) - b).sum()
     plan = sparse.csr_matrix(
-        (values, (problem.order_x[support.rows], problem.order_y[support.columns])), shape=(n, m)
+        (values, (problem.order_x[rows], problem.order_y[columns])), shape=(n, m)
     )
     return PricedSinkhornResult(
         plan,
-        float(np.sum(values * support.costs)),  # no BLAS: see _sinkhorn
+        float(np.sum(values * costs)),  # no BLAS: see _sinkhorn
         float(row_error + column_error),
         iterations,
         {
-            "support_edges": len(support.rows),
+            "support_edges": len(rows),
             "knn_edges": problem.support.knn_edges,
             "added_edges": problem.support.added_edges,
-            "priced_edges": int(len(support.rows) - len(problem.support.rows)),
+            "priced_edges": int(len(rows) - len(problem.support.rows)),
             "epsilon": float(epsilon),
             "iterations": iterations,
             "rounds": len(rounds),
@@ -303,6 +344,19 @@ def priced_sinkhorn(
             "optimality_gap": gap,
         },
     )
+
+
+def _halvings(gap: float | None, max_gap: float) -> int:
+    """How often to halve ε for a gap proportional to ε to fall from ``gap`` to ``max_gap``."""
+    if gap is None or not max_gap > 0 or not gap > max_gap:
+        return 1
+    return max(1, int(np.ceil(np.log2(gap / max_gap))))
+
+
+def _normalised_cost(support: Support, values: np.ndarray, a: np.ndarray) -> float:
+    """The cost of the plan ``values`` scaled to the mass of ``a``: its cost, not yet a bound."""
+    mass = float(np.sum(values))
+    return float(np.sum(values * support.costs)) * float(a.sum()) / mass if mass > 0 else 0.0
 
 
 def feasible_plan_cost(x, y, a, b, support: Support, values: np.ndarray) -> float:
