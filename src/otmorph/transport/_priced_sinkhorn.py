@@ -243,17 +243,14 @@ def priced_sinkhorn(
             lower = max(lower, bound.lower_bound)
             estimate = relative_gap(_normalised_cost(support, values, a), lower)
             rounds[-1].update(lower_bound=lower, estimated_gap=estimate)
-            slack = PRICING_TOLERANCE * float(np.sum(values * support.costs))
             # the certificate's minimisers are the globally least reduced-cost pairs
+            slack = PRICING_TOLERANCE * float(np.sum(values * support.costs))
             if estimate > max_gap and max_rounds:
                 refinement = "stopped at max_rounds"
                 if priced_rounds < max_rounds:
-                    found = _below_zero(x, y, f, g, bound.rows, bound.columns, slack)
-                    grown = with_pairs(support, *found, x, y)
-                    added = len(grown.rows) - len(support.rows)
+                    support, added = _priced_globally(x, y, f, g, bound, slack, support)
                     rounds[-1]["priced"] = added
                     priced_rounds += 1
-                    support = grown
                     if added > SETTLED_SHARE * len(support.rows):
                         continue
                     refinement = "settled" if added else "no pair prices below zero"
@@ -281,12 +278,9 @@ def priced_sinkhorn(
             if priced_rounds >= max_rounds:
                 refinement = "stopped at max_rounds" if max_rounds else "not refined"
                 break
-            found = _below_zero(x, y, f, g, bound.rows, bound.columns, slack)
-            grown = with_pairs(support, *found, x, y)
-            added = len(grown.rows) - len(support.rows)
+            support, added = _priced_globally(x, y, f, g, bound, slack, support)
             rounds[-1]["priced"] = added
             priced_rounds += 1
-            support = grown
             if added > SETTLED_SHARE * len(support.rows):
                 continue
             refinement = "settled" if added else "no pair prices below zero"
@@ -344,6 +338,12 @@ def priced_sinkhorn(
             "optimality_gap": gap,
         },
     )
+
+
+def _priced_globally(x, y, f, g, bound, slack, support: Support) -> tuple[Support, int]:
+    """``support`` with the pairs of ``bound``'s minimisers that price below −``slack``; added."""
+    grown = with_pairs(support, *_below_zero(x, y, f, g, bound.rows, bound.columns, slack), x, y)
+    return grown, len(grown.rows) - len(support.rows)
 
 
 def _halvings(gap: float | None, max_gap: float) -> int:
