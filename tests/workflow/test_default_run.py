@@ -424,12 +424,14 @@ def test_evaluation_is_written_for_every_sequence(default_run):
             scan_error = exact["scan"]["reconstruction_to_reference"]["mean"]
             assert scan_error < exact["segmentwise"]["reconstruction_to_reference"]["mean"]
     # where the segments are the true parts and their labels agree, transport within
-    # segments beats one transport over the whole plant on both distances (thesis Fig. 4.3),
-    # on the baseline's raw kNN support (max_gap null); with a certified baseline it wins
-    # on the forward distance only (docs/stages.md, evaluate)
+    # segments beats one transport over the whole plant (thesis Fig. 4.3), here one certified
+    # within 2 % of the global optimum (the default max_gap), on both distances pooled over
+    # the reconstructions; scan 1 alone loses on the second (docs/benchmarks.md, suite)
     sapling = json.loads((default_run / "results/plants/sapling/evaluation.json").read_text())
-    assert sapling["segmentwise_better_on_both_distances"]
-    assert sapling["baseline_max_gap"] is None
+    assert sapling["baseline_max_gap"] == 0.02
+    pooled = sapling["summary"]
+    for distance in ("reconstruction_to_reference", "reference_to_reconstruction"):
+        assert pooled["segmentwise"][distance] < pooled["baseline"][distance]
 
 
 def test_the_cli_frames_and_evaluate_give_the_workflows_bytes(default_run, tmp_path):

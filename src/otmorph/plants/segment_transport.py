@@ -68,7 +68,7 @@ class TransportSettings:
     guide: str = "coarse"
     coarse_clusters: int = 1000
     pricing_epsilon_factor: float = 0.04
-    max_gap: float | None = None
+    max_gap: float | None = 0.02
     auto_points: int = AUTO_POINTS
 
     def __post_init__(self):

@@ -276,10 +276,10 @@ properties:
               exclusiveMinimum: 0
               default: 0.04
             max_gap:
-              description: "Network simplex, priced_sinkhorn and auto; network simplex: while the certified gap (cost - lower bound on the optimum over all pairs) / cost of a problem exceeds this, the support gains the pairs its duals price below zero and the problem is solved again (at most 16 solves; the artifact records the gap and the solves), e.g. 0.02. null (default): one solve on the kNN support, its gap recorded. Pricing can cost several times the solve on real scans. priced_sinkhorn always prices, starts at the epsilon the gap asks for (max_gap x the coarse transport's cost / 4) and halves it while the gap exceeds max_gap (0.02 when null), not below a sixteenth of pricing_epsilon_factor x the median edge cost; a problem still above it is logged as a warning."
+              description: "Network simplex, priced_sinkhorn and auto; the certified gap (cost - lower bound on the optimum over all pairs) / cost every problem is solved to. Network simplex, while a problem's gap exceeds it the support gains the pairs its duals price below zero and the problem is solved again (at most 16 solves; the artifact records the gap and the solves). priced_sinkhorn starts at the epsilon the gap asks for (max_gap x the coarse transport's cost / 4) and lowers it while the gap exceeds max_gap, not below a sixteenth of pricing_epsilon_factor x the median edge cost. A problem still above it is logged as a warning. null, the network simplex solves once on the kNN support and only records its gap (priced_sinkhorn then uses 0.02)."
               type: [number, "null"]
               minimum: 0
-              default: null
+              default: 0.02
         frames_per_time_unit:
           description: Animation frames per unit of scan time (frames are spaced by acquisition time).
           type: number

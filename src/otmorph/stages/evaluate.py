@@ -45,12 +45,12 @@ def evaluate_sequence(
     (``transports[i − 1]``, from ``ot_solve`` on that pair) are interpolated
     at t = (t_i − t_{i−1}) / (t_{i+1} − t_{i−1}); the baseline is one
     transport over the whole clouds (no segmentation, thesis Fig. 4.3) with
-    the same solver on the raw kNN support (no Gaussian pre-alignment, no
-    coarse guide: those are part of our segment-wise method, not of the
-    thesis' baseline), with the sequence's ``max_gap``. Unrefined (the
-    default) that support keeps the baseline off the global optimum, which
-    flatters the segment-wise result; ``max_gap`` 0.02 makes the baseline one
-    certified global transport.
+    the same solver and the sequence's ``max_gap``, without the Gaussian
+    pre-alignment (part of our segment-wise method, not of the baseline). By
+    default (``max_gap`` 0.02) it is certified within 2 % of the global
+    optimum, from the coarse-guided support; with ``max_gap`` null it is the
+    thesis' baseline on the raw kNN support, which keeps it off the global
+    optimum and flatters the segment-wise result.
     Distances are nearest-neighbour distances both ways, in the unit cube
     (the sequence's bounding box scaled so its longest side is 1). With
     ``truths`` (synthetic sequences) both are also compared with the
@@ -74,7 +74,15 @@ def evaluate_sequence(
     transforms = [np.asarray(scan["transform"]) for scan in alignment["scans"]]
     origin = np.asarray(alignment["origin"], dtype=np.float64)
     transport_settings = TransportSettings(**settings)
-    baseline_settings = dataclasses.replace(transport_settings, prealign="none", guide="none")
+    # Certified (max_gap set), the baseline is the global optimum within max_gap whatever
+    # support it was priced from, so it keeps the coarse guide, which makes it fast (on the
+    # raw support the network simplex priced tomato4d's whole clouds for minutes a solve);
+    # unrefined, it is the thesis' baseline on the raw kNN support.
+    baseline_settings = dataclasses.replace(
+        transport_settings,
+        prealign="none",
+        guide="none" if transport_settings.max_gap is None else transport_settings.guide,
+    )
     progress = Progress("leave-one-out reconstructions", count - 2)
     records, picture_rows, baseline_solves = [], [], []
     for index in range(1, count - 1):
@@ -148,8 +156,12 @@ def evaluate_sequence(
             "unit_cube_scale": scale,
             "solver": solvers_used(baseline_solves, transport_settings.solver),
             "prealign": transport_settings.prealign,
-            "baseline": "one transport over the whole clouds on the raw kNN support "
-            "(thesis Fig. 4.3)",
+            "baseline": (
+                "one transport over the whole clouds on the raw kNN support (thesis Fig. 4.3)"
+                if transport_settings.max_gap is None
+                else "one transport over the whole clouds, certified within baseline_max_gap "
+                "of the global optimum"
+            ),
             "baseline_max_gap": transport_settings.max_gap,
             "segmentwise_better_on_both_distances": better,
             "reconstructions": records,

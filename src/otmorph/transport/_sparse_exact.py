@@ -27,8 +27,11 @@ than the exact optimum (POT's dense ``ot.emd2`` on one of them), with gaps
 6.0–9.9 %; the second solve is within 0.4–1.1 % and 4–6 solves reach the
 optimum itself (gap 0). On real scans it costs more: tomato4d days 1 → 3
 (three problems up to 25k × 103k points, first gaps 4.9–41.6 %) took 705 s
-priced to 2 % against 93 s for one solve each, so it is opt-in
-(``max_gap=None`` by default).
+priced to 2 % against 93 s for one solve each, when the network simplex took
+every problem. Since the priced route takes the large ones, pricing is the
+default (``max_gap=0.02``): on tomato4d the kNN plans of its small problems
+were up to 11 % above the optimum (3,960 × 26,633 points: 9.94 against
+8.92), and priced the synthetic large pair takes 1.1× the time.
 """
 
 from __future__ import annotations
@@ -85,7 +88,7 @@ def sparse_network_simplex(
     support: Support | None = None,
     guide: str = "coarse",
     coarse_clusters: int = 1000,
-    max_gap: float | None = None,
+    max_gap: float | None = 0.02,
     max_rounds: int = MAX_ROUNDS,
 ) -> SparseExactResult:
     """Exact OT between two point clouds restricted to the kNN support, refined until certified.
@@ -115,7 +118,7 @@ def sparse_network_simplex(
         Squared Euclidean cost: while the certified gap (cost − lower bound) / cost
         exceeds it, the support gains the pairs the duals price below zero and
         the problem is solved again (at most ``max_rounds`` solves in all); None
-        (default) solves once on the kNN support.
+        solves once on the kNN support and only records the gap.
     max_rounds : int
 
     Raises
