@@ -557,7 +557,7 @@ CASES["  the same with solver priced_sinkhorn (certified, max_gap 0.02)"] = (
     + _PAIR_PROBLEMS
     + _PAIR_TRANSPORT
 )
-CASES["  the same with solver auto (the default: priced_sinkhorn from 50,000 points)"] = (
+CASES["  the same with solver auto and max_gap null (one solve per network-simplex problem)"] = (
     "PRESET = 'large'\nSOLVER = 'auto'\n"
     + _PAIR_SCANS
     + "# timed\n"
@@ -565,7 +565,8 @@ CASES["  the same with solver auto (the default: priced_sinkhorn from 50,000 poi
     + _PAIR_TRANSPORT
 )
 CASES[
-    "  the same with solver auto and max_gap 0.02 (the network simplex's problems priced too)"
+    "  the same with solver auto and max_gap 0.02 (the default: priced_sinkhorn from 50,000 "
+    "points, the network simplex's problems priced)"
 ] = (
     "PRESET = 'large'\nSOLVER = 'auto'\nMAX_GAP = 0.02\n"
     + _PAIR_SCANS
