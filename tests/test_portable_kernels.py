@@ -68,6 +68,9 @@ def test_the_variables_are_added_only_where_the_cpu_has_them_and_nobody_chose_ot
     assert "NPY_ENABLE_CPU_FEATURES" not in portable_kernel_environment(
         {"NPY_DISABLE_CPU_FEATURES": "X86_V4"}, v3
     )
+    with pytest.MonkeyPatch.context() as patch:  # an older numpy would refuse X86_V3
+        patch.setattr("otmorph.portable_kernels._numpy_names_levels", lambda: False)
+        assert portable_kernel_environment({}, v3) == {}
     environment = {}
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr("otmorph.portable_kernels.cpu_flags", lambda: v3)

@@ -71,13 +71,16 @@ def portable_kernel_environment(
     -------
     dict
         Name → value of each portable-kernel variable not yet set; empty where
-        ``OTMORPH_NATIVE_KERNELS`` is set to anything but ``0`` or the CPU is
-        not x86-64-v3 (other CPUs keep their own kernels and goldens).
+        ``OTMORPH_NATIVE_KERNELS`` is set to anything but ``0``, the CPU is
+        not x86-64-v3 or numpy is older than 2.4 (those keep their own kernels
+        and goldens).
     """
     environment = os.environ if environment is None else environment
     if environment.get(NATIVE_KERNELS_VARIABLE, "0") not in ("", "0"):
         return {}
     if not X86_64_V3_FLAGS <= (cpu_flags() if flags is None else flags):
+        return {}
+    if not _numpy_names_levels():
         return {}
     added = {
         name: value
@@ -87,6 +90,21 @@ def portable_kernel_environment(
     if "NPY_DISABLE_CPU_FEATURES" in environment:  # numpy refuses both at once
         added.pop("NPY_ENABLE_CPU_FEATURES", None)
     return added
+
+
+def _numpy_names_levels() -> bool:
+    """Whether the installed numpy (2.4 or later) names its dispatch targets X86_V3 etc.
+
+    Read from the package metadata, because numpy must not be imported yet;
+    an older numpy would refuse the name, so it keeps its own kernels.
+    """
+    from importlib import metadata
+
+    try:
+        major, minor = (int(part) for part in metadata.version("numpy").split(".")[:2])
+    except (metadata.PackageNotFoundError, ValueError):
+        return False
+    return (major, minor) >= (2, 4)
 
 
 def pin_portable_kernels(environment: MutableMapping[str, str] | None = None) -> dict[str, str]:
