@@ -78,10 +78,6 @@ def portable_kernel_environment(
     environment = os.environ if environment is None else environment
     if environment.get(NATIVE_KERNELS_VARIABLE, "0") not in ("", "0"):
         return {}
-    if not X86_64_V3_FLAGS <= (cpu_flags() if flags is None else flags):
-        return {}
-    if not _numpy_names_levels():
-        return {}
     added = {
         name: value
         for name, value in PORTABLE_KERNEL_ENVIRONMENT.items()
@@ -89,6 +85,14 @@ def portable_kernel_environment(
     }
     if "NPY_DISABLE_CPU_FEATURES" in environment:  # numpy refuses both at once
         added.pop("NPY_ENABLE_CPU_FEATURES", None)
+    # Checked only when something is missing: a workflow job inherits the variables, and
+    # the numpy version from the package metadata costs about 75 ms a process start.
+    if not added:
+        return {}
+    if not X86_64_V3_FLAGS <= (cpu_flags() if flags is None else flags):
+        return {}
+    if not _numpy_names_levels():
+        return {}
     return added
 
 
