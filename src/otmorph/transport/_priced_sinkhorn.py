@@ -248,12 +248,10 @@ def priced_sinkhorn(
             if estimate > max_gap and max_rounds:
                 refinement = "stopped at max_rounds"
                 if priced_rounds < max_rounds:
-                    support, added = _priced_globally(x, y, f, g, bound, slack, support)
-                    rounds[-1]["priced"] = added
+                    support, refinement = _global_round(x, y, f, g, bound, slack, support, rounds)
                     priced_rounds += 1
-                    if added > SETTLED_SHARE * len(support.rows):
+                    if refinement is None:
                         continue
-                    refinement = "settled" if added else "no pair prices below zero"
                 if epsilon > smallest:  # a later ε polishes; this one cannot reach max_gap
                     break
             # the plan handed on, and the upper bound: polished to tol
@@ -278,12 +276,10 @@ def priced_sinkhorn(
             if priced_rounds >= max_rounds:
                 refinement = "stopped at max_rounds" if max_rounds else "not refined"
                 break
-            support, added = _priced_globally(x, y, f, g, bound, slack, support)
-            rounds[-1]["priced"] = added
+            support, refinement = _global_round(x, y, f, g, bound, slack, support, rounds)
             priced_rounds += 1
-            if added > SETTLED_SHARE * len(support.rows):
+            if refinement is None:
                 continue
-            refinement = "settled" if added else "no pair prices below zero"
             break
         levels.append(
             {
@@ -340,10 +336,17 @@ def priced_sinkhorn(
     )
 
 
-def _priced_globally(x, y, f, g, bound, slack, support: Support) -> tuple[Support, int]:
-    """``support`` with the pairs of ``bound``'s minimisers that price below −``slack``; added."""
+def _global_round(x, y, f, g, bound, slack, support: Support, rounds: list[dict]):
+    """One round of global pricing: ``support`` with the pairs of ``bound``'s minimisers that
+    price below −``slack``, and why the ε level ends (None: it goes on, the round added more
+    than ``SETTLED_SHARE`` of the edges). The count added goes to the last run's record.
+    """
     grown = with_pairs(support, *_below_zero(x, y, f, g, bound.rows, bound.columns, slack), x, y)
-    return grown, len(grown.rows) - len(support.rows)
+    added = len(grown.rows) - len(support.rows)
+    rounds[-1]["priced"] = added
+    if added > SETTLED_SHARE * len(grown.rows):
+        return grown, None
+    return grown, "settled" if added else "no pair prices below zero"
 
 
 def _halvings(gap: float | None, max_gap: float) -> int:
