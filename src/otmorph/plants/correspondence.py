@@ -69,6 +69,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from otmorph.plants.global_flow import coarse_global_plan, segment_flow
 from otmorph.plants.match import SegmentMatch, match_segments
 from otmorph.plants.segment import Segmentation
 from otmorph.plants.wasserstein import DEFAULT_MAX_POINTS, GroupDistances
@@ -530,33 +531,19 @@ class MatchingCost:
 
     # ------------------------------------------------------------------ flow
     def segment_flow(self) -> np.ndarray:
-        """(S_P, S_Q) mass that one global transport sends from each P segment to each Q segment.
+        """(S_P, S_Q) mass that one coarse global transport sends between segments.
 
-        The global plan is exact between at most ``GLOBAL_POINTS`` points of
-        each scan, taken evenly (every k-th point), with uniform masses.
+        See :func:`otmorph.plants.global_flow.coarse_global_plan` (at most
+        ``GLOBAL_POINTS`` points of each scan).
         """
-        picks = [
-            np.arange(0, len(points), max(1, -(-len(points) // GLOBAL_POINTS)))
-            for points in self.points
-        ]
-        x, y = self.points[0][picks[0]], self.points[1][picks[1]]
-        plan = ot.emd(
-            np.full(len(x), 1.0 / len(x)),
-            np.full(len(y), 1.0 / len(y)),
-            ot.dist(x, y),
-            numItermax=10**8,
+        plan = coarse_global_plan(*self.points, GLOBAL_POINTS)
+        return segment_flow(
+            plan,
+            self.segmentations[0].point_segments,
+            self.segmentations[0].count,
+            self.segmentations[1].point_segments,
+            self.segmentations[1].count,
         )
-        rows, columns = np.nonzero(plan)
-        flow = np.zeros((self.segmentations[0].count, self.segmentations[1].count))
-        np.add.at(
-            flow,
-            (
-                self.segmentations[0].point_segments[picks[0][rows]],
-                self.segmentations[1].point_segments[picks[1][columns]],
-            ),
-            plan[rows, columns],
-        )
-        return flow
 
     def flow(self) -> list[SegmentMatch]:
         """Groups from the global plan's dominant flows; then growth and decay where cheaper.
