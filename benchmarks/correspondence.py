@@ -51,6 +51,7 @@ from otmorph.plants.evaluate import contingency_table, global_exact_pairs, neare
 from otmorph.plants.interpolate import interpolate
 from otmorph.plants.segment import segment_with_settings
 from otmorph.plants.segment_transport import TransportSettings, transport_matches
+from otmorph.plants.skeleton_choice import choose_skeleton
 from otmorph.plants.virtual import virtual_segments
 from otmorph.stages.transport import match_problems
 from otmorph.synthetic.organs import Organ, organ_scan, organ_truth
@@ -323,7 +324,8 @@ def segmentwise(
 
     ``truth_correspondence``: the true organs, matched by name; ``true_segments``:
     the true organs, matched by otmorph's candidates (names not used).
-    Returns the reconstruction, the correspondence and the two segmentations.
+    Returns the reconstruction, the correspondence, the two segmentations and the
+    skeleton they were cut on (None for labelled parts).
     """
     labels = "parts" if truth_correspondence or true_segments else case.labels
     consistent = labels != "none" and not true_segments
@@ -336,15 +338,23 @@ def segmentwise(
         codes = [np.searchsorted(union, n) for n in names]
     else:
         codes = [None, None]
-    segmentations = [
-        segment_with_settings(case.points[i], settings["up_axis"], settings["segment"], codes[i])
-        for i in (0, 1)
-    ]
+    skeleton = settings["segment"]["skeleton"]
+    if labels == "none" and skeleton == "auto":
+        # As the workflow's choose_skeleton stage does for a sequence of these two scans.
+        choice = choose_skeleton(case.points, settings["up_axis"], settings["segment"])
+        skeleton, segmentations = choice.skeleton, choice.segmentations[choice.skeleton]
+    else:
+        segmentations = [
+            segment_with_settings(
+                case.points[i], settings["up_axis"], settings["segment"], codes[i]
+            )
+            for i in (0, 1)
+        ]
     match = settings["match"]
     result = correspond_with_settings(
         *(case.points[0], segmentations[0], case.points[1], segmentations[1]),
         labels,
-        settings["segment"]["skeleton"],
+        skeleton,
         match,
     )
     virtual = virtual_segments(
@@ -377,7 +387,7 @@ def segmentwise(
         TransportSettings(**settings["transport"]),
         threads=2,
     )
-    return interpolate(pairs, t), result, segmentations
+    return interpolate(pairs, t), result, segmentations, skeleton if labels == "none" else None
 
 
 def segment_purity(segmentation, names) -> dict:
@@ -408,10 +418,11 @@ def run_case(case: Case) -> dict:
     scale = 1.0 / float(np.max(np.ptp(everything, axis=0)))
     row = {"case": case.name}
     started = time.perf_counter()
-    reconstruction, result, segmentations = segmentwise(case, t)
+    reconstruction, result, segmentations, skeleton = segmentwise(case, t)
     row["seconds"] = time.perf_counter() - started
     row["otmorph"] = measure(reconstruction, case.truth, scale)
     row["chosen"] = result.chosen
+    row["skeleton"] = skeleton
     row["ratio_to_global"] = result.ratio
     row["candidates"] = {k: v["cost"] for k, v in result.scores.items()}
     row["global OT"] = measure(global_ot(case, t), case.truth, scale)
@@ -419,7 +430,7 @@ def run_case(case: Case) -> dict:
     if case.names is not None:
         row["true"] = measure(segmentwise(case, t, truth_correspondence=True)[0], case.truth, scale)
         if case.labels == "none":
-            found, unnamed, _ = segmentwise(case, t, true_segments=True)
+            found, unnamed, _, _ = segmentwise(case, t, true_segments=True)
             row["true segments"] = measure(found, case.truth, scale)
             row["true segments chosen"] = unnamed.chosen
             row["segmentation"] = [
@@ -432,7 +443,7 @@ def table(rows) -> str:
     lines = [
         "| held-out case | otmorph | one global OT | hold nearest | true correspondences "
         "| true segments, otmorph's matching | segment purity P / Q (segments / organs) "
-        "| chosen (cost / global) | better than global on both |",
+        "| chosen (skeleton; cost / global) | better than global on both |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
 
@@ -446,13 +457,19 @@ def table(rows) -> str:
             f"{side['purity']:.2f} ({side['segments']} / {side['organs']})" for side in sides
         )
 
+    def skeleton(row):
+        return {None: "", "spanning_tree": ", tree", "level_sets": ", level sets"}[
+            row.get("skeleton")
+        ]
+
     for row in rows:
         better = row["otmorph"][0] < row["global OT"][0] and row["otmorph"][1] < row["global OT"][1]
         lines.append(
             f"| {row['case']} | {cell(row['otmorph'])} | {cell(row['global OT'])} | "
             f"{cell(row['hold'])} | {cell(row.get('true'))} | "
             f"{cell(row.get('true segments'))} | {purity(row.get('segmentation'))} | "
-            f"{row['chosen']} ({row['ratio_to_global']:.2f}) | {'yes' if better else '**no**'} |"
+            f"{row['chosen']}{skeleton(row)} ({row['ratio_to_global']:.2f}) | "
+            f"{'yes' if better else '**no**'} |"
         )
     ours = np.mean([np.mean(r["otmorph"]) for r in rows if "true" in r])
     ideal = np.mean([np.mean(r["true"]) for r in rows if "true" in r])

@@ -13,6 +13,7 @@ run_logged(
     labels=snakemake.params.labels,
     up_axis=snakemake.params.up_axis,
     skeleton=snakemake.params.skeleton,
+    skeleton_choice=snakemake.input.skeleton,
     settings=dict(snakemake.params.settings),
     output_arrays=snakemake.output.arrays,
     output_summary=snakemake.output.summary,

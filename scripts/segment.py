@@ -12,6 +12,7 @@ run_logged(
     labels=snakemake.params.labels,
     up_axis=snakemake.params.up_axis,
     settings=dict(snakemake.params.settings),
+    skeleton_choice=snakemake.input.skeleton,
     output_arrays=snakemake.output.arrays,
     output_summary=snakemake.output.summary,
     output_picture=snakemake.output.picture,

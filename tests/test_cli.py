@@ -30,6 +30,7 @@ STAGES = (
     "plant-viewer",
     "paint-render",
     "align",
+    "choose-skeleton",
     "segment",
     "hierarchy-match",
     "ot-solve",

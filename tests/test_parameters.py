@@ -24,8 +24,9 @@ from otmorph.parameters import (
 from otmorph.plants.axes import UP_AXES
 from otmorph.plants.correspondence import CANDIDATES, correspond
 from otmorph.plants.match import match_segments
-from otmorph.plants.segment import SKELETONS, hierarchy_from_labels, segment_thin_structures
+from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
 from otmorph.plants.segment_transport import PREALIGNMENTS, SOLVERS, TransportSettings
+from otmorph.plants.skeleton_choice import SKELETON_SETTINGS
 from otmorph.plants.virtual import virtual_segments
 from otmorph.stages.ingest import ingest_sequence
 from otmorph.stages.plants import align_sequence
@@ -51,7 +52,6 @@ LIBRARY_DEFAULTS = [
     ("plants.segment.bifurcation_unit", segment_thin_structures, "bifurcation_unit"),
     ("plants.segment.voxel_fraction", segment_thin_structures, "voxel_fraction"),
     ("plants.segment.min_segment_fraction", segment_thin_structures, "min_segment_fraction"),
-    ("plants.segment.skeleton", segment_thin_structures, "skeleton"),
     ("plants.segment.level_width", segment_thin_structures, "level_width"),
     ("plants.segment.bifurcation_rule", segment_thin_structures, "bifurcation_rule"),
     ("plants.segment.contact_distance", hierarchy_from_labels, "distance"),
@@ -88,7 +88,7 @@ LIBRARY_DEFAULTS = [
 LIBRARY_CHOICES = [
     ("plants.labels", LABEL_MODES),
     ("plants.up_axis", UP_AXES),
-    ("plants.segment.skeleton", SKELETONS),
+    ("plants.segment.skeleton", SKELETON_SETTINGS),
     ("plants.transport.solver", SOLVERS),
     ("plants.transport.prealign", PREALIGNMENTS),
     ("plants.transport.guide", GUIDES),

@@ -318,20 +318,40 @@ def _segment(arguments):
         "labels": arguments.labels,
         "up_axis": arguments.up_axis,
         "settings": {
-            "k": arguments.k,
-            "bifurcation_length": arguments.bifurcation_length,
-            "bifurcation_unit": arguments.bifurcation_unit,
-            "voxel_fraction": arguments.voxel_fraction,
-            "min_segment_fraction": arguments.min_segment_fraction,
-            "skeleton": arguments.skeleton,
-            "level_width": arguments.level_width,
-            "bifurcation_rule": arguments.bifurcation_rule,
+            **_segment_settings(arguments),
             "contact_distance": arguments.contact_distance,
             "root": root,
         },
         "output_arrays": arguments.output_arrays,
         "output_summary": arguments.output_summary,
         "output_picture": arguments.output_picture,
+        "skeleton_choice": arguments.skeleton_choice,
+    }
+
+
+def _segment_settings(arguments) -> dict:
+    """The unlabelled-scan ``segment`` settings given on the command line."""
+    return {
+        "k": arguments.k,
+        "bifurcation_length": arguments.bifurcation_length,
+        "bifurcation_unit": arguments.bifurcation_unit,
+        "voxel_fraction": arguments.voxel_fraction,
+        "min_segment_fraction": arguments.min_segment_fraction,
+        "skeleton": arguments.skeleton,
+        "level_width": arguments.level_width,
+        "bifurcation_rule": arguments.bifurcation_rule,
+    }
+
+
+def _choose_skeleton(arguments):
+    from otmorph.stages.plants import choose_sequence_skeleton
+
+    return choose_sequence_skeleton, {
+        "aligned": arguments.aligned,
+        "labels": arguments.labels,
+        "up_axis": arguments.up_axis,
+        "settings": _segment_settings(arguments),
+        "output_summary": arguments.output_summary,
     }
 
 
@@ -351,6 +371,10 @@ def _ot_solve(arguments):
     }
 
 
+SKELETON_CHOICE_HELP = (
+    "skeleton.json of choose-skeleton (the sequence's resolved skeleton; needed with "
+    "--skeleton auto on unlabelled scans)"
+)
 TRANSPORT_SETTINGS = (
     "solver", "k", "epsilon_factor", "tolerance", "max_iterations", "prealign", "guide",
     "coarse_clusters", "pricing_epsilon_factor", "max_gap", "auto_points",
@@ -407,6 +431,7 @@ def _hierarchy_match(arguments):
         "labels": arguments.labels,
         "up_axis": arguments.up_axis,
         "skeleton": arguments.skeleton,
+        "skeleton_choice": arguments.skeleton_choice,
         "settings": {
             "consistent_labels": arguments.consistent_labels,
             "growth_points": arguments.growth_points,
@@ -607,7 +632,28 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--output-arrays", required=True)
     command.add_argument("--output-summary", required=True)
     command.add_argument("--output-picture", required=True, help="PNG to write")
+    command.add_argument("--skeleton-choice", help=SKELETON_CHOICE_HELP)
     command.set_defaults(stage=_segment)
+
+    command = commands.add_parser(
+        "choose-skeleton", help="resolve segment.skeleton (auto) for a whole aligned sequence"
+    )
+    command.add_argument("aligned", help="aligned.npz of the sequence")
+    add_option(command, "plants.labels")
+    add_option(command, "plants.up_axis")
+    for key in (
+        "k",
+        "bifurcation_length",
+        "bifurcation_unit",
+        "voxel_fraction",
+        "min_segment_fraction",
+        "skeleton",
+        "level_width",
+        "bifurcation_rule",
+    ):
+        add_option(command, f"plants.segment.{key}")
+    command.add_argument("--output-summary", required=True, help="skeleton.json to write")
+    command.set_defaults(stage=_choose_skeleton)
 
     command = commands.add_parser("hierarchy-match", help="match the segments of two scans")
     command.add_argument("source", help="segment .npz of scan i")
@@ -622,6 +668,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_option(command, "plants.match.rescue_factor")
     add_option(command, "plants.match.candidates")
     add_option(command, "plants.segment.skeleton")
+    command.add_argument("--skeleton-choice", help=SKELETON_CHOICE_HELP)
     command.add_argument("--output-arrays", required=True)
     command.add_argument("--output-summary", required=True)
     command.set_defaults(stage=_hierarchy_match)

@@ -326,8 +326,8 @@ def _solver_in(*solvers):
 # A parameter whose description opens with one of these applies only where the
 # condition holds (the schema is the one place that says so).
 _APPLIES_WHEN = {
-    "Unlabelled scans with skeleton level_sets": lambda entry: (
-        entry["labels"] == "none" and entry["segment"]["skeleton"] == "level_sets"
+    "Unlabelled scans with skeleton level_sets or auto": lambda entry: (
+        entry["labels"] == "none" and entry["segment"]["skeleton"] in ("level_sets", "auto")
     ),
     "Unlabelled scans": lambda entry: entry["labels"] == "none",
     "Labelled scans": lambda entry: entry["labels"] != "none",

@@ -8,7 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from otmorph.io.segmentation import segmentation_arrays
+from otmorph.plants.interpolate import interpolate
 from otmorph.plants.segment import hierarchy_from_labels
+from otmorph.plants.segment_transport import TransportSettings, transport_matches
+from otmorph.plants.virtual import virtual_segments
+from otmorph.stages.transport import match_problems
 from otmorph.synthetic.organs import Organ, organ_scan
 
 DENSITY = 40.0
@@ -117,3 +122,25 @@ def pair_names(matches, segmentation_p, segmentation_q):
         names_q = sorted(segmentation_q.label_names[t] for t in match.target)
         result[match.kind].append((names_p, names_q))
     return result
+
+
+def reconstruction(points_p, segmentation_p, points_q, segmentation_q, matches, t):
+    """The segment-wise animation of ``matches`` at local time ``t`` (workflow defaults)."""
+    virtual = virtual_segments(
+        points_p, segmentation_p, points_q, segmentation_q, matches, 30, "z", "fall"
+    )
+    summary = {
+        "matches": [
+            {"kind": m.kind, "source_segments": list(m.source), "target_segments": list(m.target)}
+            for m in matches
+        ]
+    }
+    problems = match_problems(
+        segmentation_arrays(segmentation_p),
+        segmentation_arrays(segmentation_q),
+        summary,
+        virtual,
+        "fall",
+    )
+    pairs, _ = transport_matches(points_p, points_q, problems, TransportSettings())
+    return interpolate(pairs, t)

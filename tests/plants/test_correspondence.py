@@ -10,14 +10,12 @@ from otmorph.plants.evaluate import global_exact_pairs, nearest_distances
 from otmorph.plants.interpolate import interpolate
 from otmorph.plants.match import match_segments
 from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
-from otmorph.plants.segment_transport import TransportSettings, transport_matches
-from otmorph.plants.virtual import virtual_segments
-from otmorph.stages.transport import match_problems
 from otmorph.synthetic.plants import PlantModel, synthetic_scan
 from tests.plants.organ_cases import (
     drooping_below_base,
     labelled_pair,
     pair_names,
+    reconstruction,
     touching_then_apart,
 )
 from tests.plants.wide_leaves import seedling, two_wide_leaves
@@ -116,27 +114,6 @@ def test_a_root_label_that_no_part_has_is_refused_by_name():
         hierarchy_from_labels(points, np.repeat([0, 3], 20), names=["R1", "R2"])
 
 
-def _reconstruction(points_p, segmentation_p, points_q, segmentation_q, matches, t):
-    virtual = virtual_segments(
-        points_p, segmentation_p, points_q, segmentation_q, matches, 30, "z", "fall"
-    )
-    summary = {
-        "matches": [
-            {"kind": m.kind, "source_segments": list(m.source), "target_segments": list(m.target)}
-            for m in matches
-        ]
-    }
-    problems = match_problems(
-        segmentation_arrays(segmentation_p),
-        segmentation_arrays(segmentation_q),
-        summary,
-        virtual,
-        "fall",
-    )
-    pairs, _ = transport_matches(points_p, points_q, problems, TransportSettings())
-    return interpolate(pairs, t)
-
-
 def test_wide_leaves_cut_into_strips_are_reconstructed_better_than_by_the_walk():
     # two wide blades that turn by 0.5 rad and grow by half while the plant is scanned
     points_p, _ = seedling(1, two_wide_leaves(turn=0.0, grown=1.0))
@@ -152,7 +129,7 @@ def test_wide_leaves_cut_into_strips_are_reconstructed_better_than_by_the_walk()
     assert result.chosen != "walk"
     errors = {}
     for name, matches in (("walk", walk), ("chosen", result.matches)):
-        middle = _reconstruction(
+        middle = reconstruction(
             points_p, segmentations[0], points_q, segmentations[1], matches, 0.5
         )
         errors[name] = (
@@ -189,7 +166,7 @@ def test_segments_along_axes_beat_one_global_transport_where_the_thesis_cut_does
         ]
         result = correspond(points_p, segmentations[0], points_q, segmentations[1])
         errors[rule] = distances(
-            _reconstruction(
+            reconstruction(
                 points_p, segmentations[0], points_q, segmentations[1], result.matches, 0.5
             )
         )

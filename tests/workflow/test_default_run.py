@@ -297,6 +297,23 @@ def test_budding_gives_growth_and_the_lost_leaf_a_decay_segment(default_run):
     assert (virtual[target][:, 2] == floor).all()
 
 
+def test_the_skeleton_is_chosen_per_sequence_and_its_segments_are_cut_on_it(default_run):
+    for sequence in ("sapling", "shedding"):  # labelled: the segments are the labels
+        choice = read_json(default_run / f"results/plants/{sequence}/segment/skeleton.json")
+        assert choice == {"skeleton": None, "chosen_by": "labels"}
+    choice = read_json(default_run / "results/plants/seedling/segment/skeleton.json")
+    assert choice["chosen_by"] == "auto"
+    means = {name: value["mean"] for name, value in choice["agreement"].items()}
+    assert choice["skeleton"] == max(means, key=means.get)
+    for value in choice["agreement"].values():
+        assert len(value["pairs"]) == 3 and 0 < min(value["pairs"]) <= max(value["pairs"]) <= 1
+        assert value["mean"] == pytest.approx(np.mean(value["pairs"]))
+    for index in range(4):
+        summary = read_json(default_run / f"results/plants/seedling/segment/scan_{index:03d}.json")
+        assert summary["details"]["skeleton"] == choice["skeleton"]
+        assert summary["segments"] == choice["segments"][choice["skeleton"]][index]
+
+
 def test_displaced_scans_are_aligned_back(default_run):
     align = json.loads((default_run / "results/plants/sapling/align/align.json").read_text())
     assert all(scan["accepted"] for scan in align["scans"])
@@ -458,3 +475,27 @@ def test_the_cli_frames_and_evaluate_give_the_workflows_bytes(default_run, tmp_p
     assert main(["evaluate", *evaluate, "--output-summary", str(tmp_path / "e.json"),
                  "--output-picture", str(tmp_path / "e.png")]) == 0  # fmt: skip
     assert sha256_file(tmp_path / "e.json") == sha256_file(plants / "evaluation.json")
+
+
+def test_the_cli_chooses_the_skeleton_and_segments_on_it_as_the_workflow(
+    default_run, tmp_path, capsys
+):
+    from otmorph.cli import main
+    from otmorph.io.artifacts import sha256_file
+
+    plants = default_run / "results/plants/seedling"
+    aligned = str(plants / "align/aligned.npz")
+    choice = tmp_path / "skeleton.json"
+    assert main(["choose-skeleton", aligned, "--labels", "none",
+                 "--output-summary", str(choice)]) == 0  # fmt: skip
+    assert sha256_file(choice) == sha256_file(plants / "segment/skeleton.json")
+    outputs = ["--output-arrays", str(tmp_path / "g.npz"), "--output-summary",
+               str(tmp_path / "g.json"), "--output-picture", str(tmp_path / "g.png")]  # fmt: skip
+    assert main(["segment", aligned, "--index", "2", "--labels", "none",
+                 "--skeleton-choice", str(choice), *outputs]) == 0  # fmt: skip
+    assert sha256_file(tmp_path / "g.npz") == sha256_file(plants / "segment/scan_002.npz")
+    # auto without the sequence's choice is refused by name, and nothing is written
+    (tmp_path / "g.npz").unlink()
+    assert main(["segment", aligned, "--index", "2", "--labels", "none", *outputs]) == 2
+    assert "segment.skeleton: auto" in capsys.readouterr().err
+    assert not (tmp_path / "g.npz").exists()

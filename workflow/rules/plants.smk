@@ -75,9 +75,31 @@ rule align:
         "../../scripts/align.py"
 
 
+rule choose_skeleton:
+    input:
+        aligned="results/plants/{sequence}/align/aligned.npz",
+    output:
+        summary="results/plants/{sequence}/segment/skeleton.json",
+    log:
+        "results/logs/plants/{sequence}/segment/skeleton.log",
+    conda:
+        ENVIRONMENT
+    threads: 1
+    resources:
+        mem_mb=8000,
+        runtime=30,
+    params:
+        labels=setting(config["plants"], "sequence", "labels"),
+        up_axis=setting(config["plants"], "sequence", "up_axis"),
+        settings=setting(config["plants"], "sequence", "segment"),
+    script:
+        "../../scripts/choose_skeleton.py"
+
+
 rule segment:
     input:
         aligned="results/plants/{sequence}/align/aligned.npz",
+        skeleton="results/plants/{sequence}/segment/skeleton.json",
     output:
         arrays="results/plants/{sequence}/segment/scan_{index}.npz",
         summary="results/plants/{sequence}/segment/scan_{index}.json",
@@ -108,6 +130,7 @@ rule hierarchy_match:
     input:
         source="results/plants/{sequence}/segment/scan_{source}.npz",
         target="results/plants/{sequence}/segment/scan_{target}.npz",
+        skeleton="results/plants/{sequence}/segment/skeleton.json",
     output:
         arrays="results/plants/{sequence}/match/{source}_{target}.npz",
         summary="results/plants/{sequence}/match/{source}_{target}.json",

@@ -159,17 +159,17 @@ properties:
               exclusiveMaximum: 1
               default: 0.01
             skeleton:
-              description: Unlabelled scans; the tree the bifurcation rule runs on — spanning_tree (the thesis' MST of the kNN graph) or level_sets (connected pieces of bands of geodesic distance from the lowest point; wide leaves stay whole).
+              description: Unlabelled scans; the tree the bifurcation rule runs on — auto (per sequence, the one whose segments one coarse global transport between successive scans sends to single partners most, see docs/stages.md), spanning_tree (the thesis' MST of the kNN graph) or level_sets (connected pieces of bands of geodesic distance from the lowest point; wide leaves stay whole).
               type: string
-              enum: [spanning_tree, level_sets]
-              default: spanning_tree
+              enum: [auto, spanning_tree, level_sets]
+              default: auto
             level_width:
-              description: Unlabelled scans with skeleton level_sets; width of a geodesic band as a fraction of the plant's height.
+              description: Unlabelled scans with skeleton level_sets or auto; width of a geodesic band as a fraction of the plant's height.
               type: number
               exclusiveMinimum: 0
               default: 0.04
             bifurcation_rule:
-              description: Unlabelled scans with skeleton spanning_tree; at a bifurcation, main_axis lets the child reaching farthest continue its parent's segment (one segment per axis, the stem whole from base to apex), thesis cuts every long child off (the stem in pieces between its junctions). The level_sets tree always cuts every long child.
+              description: Unlabelled scans with skeleton spanning_tree or auto; at a bifurcation, main_axis lets the child reaching farthest continue its parent's segment (one segment per axis, the stem whole from base to apex), thesis cuts every long child off (the stem in pieces between its junctions). The level_sets tree always cuts every long child.
               type: string
               enum: [main_axis, thesis]
               default: main_axis

@@ -16,6 +16,7 @@ from otmorph.plants.align import align_pair, apply_transform, local_origin
 from otmorph.plants.correspondence import correspond_with_settings
 from otmorph.plants.match import MATCH_KINDS
 from otmorph.plants.segment import segment_with_settings
+from otmorph.plants.skeleton_choice import choose_skeleton
 from otmorph.plants.virtual import virtual_segments
 from otmorph.render.alignment_figure import alignment_figure
 from otmorph.render.segmentation_figure import segmentation_figure
@@ -168,6 +169,81 @@ def align_sequence(
     )
 
 
+def choose_sequence_skeleton(
+    aligned: str | Path,
+    labels: str,
+    up_axis: str,
+    settings: dict,
+    output_summary: str | Path,
+) -> None:
+    """Resolve ``segment.skeleton`` for a whole sequence; write the choice and its figures.
+
+    With ``skeleton: auto`` on unlabelled scans every scan is segmented with
+    both skeletons and the one of larger flow agreement is chosen
+    (:func:`otmorph.plants.skeleton_choice.choose_skeleton`); a configured
+    skeleton is recorded as given; labelled scans are segmented by their
+    labels and use none.
+
+    Parameters
+    ----------
+    aligned : path
+        The sequence's ``aligned.npz``.
+    labels : {"none", "column", "parts"}
+    settings : dict
+        The sequence's ``segment`` config.
+    output_summary : path
+        JSON with ``skeleton`` (the resolved one, or null for labelled scans)
+        and ``chosen_by`` (``auto``, ``config`` or ``labels``), and with auto
+        the agreement of every pair under both skeletons.
+    """
+    logger = stage_logger()
+    if labels != "none":
+        write_json(output_summary, {"skeleton": None, "chosen_by": "labels"})
+        logger.info("labelled scans: the segments are the labels, no skeleton")
+        return
+    if settings["skeleton"] != "auto":
+        write_json(output_summary, {"skeleton": settings["skeleton"], "chosen_by": "config"})
+        logger.info("skeleton %s, as configured", settings["skeleton"])
+        return
+    arrays = read_npz(aligned)
+    scans = [arrays[key] for key in sorted(arrays) if key.startswith("points_")]
+    progress = Progress(
+        "skeleton choice: segment-flow agreement of successive pairs", len(scans) - 1
+    )
+    choice = choose_skeleton(scans, up_axis, settings, on_pair=lambda done, _: progress.step(done))
+    report = choice.report()
+    write_json(output_summary, report)
+    logger.info(
+        "skeleton %s: mean flow agreement %s, segments per scan %s, %.2f s",
+        choice.skeleton,
+        {name: round(value["mean"], 4) for name, value in report["agreement"].items()},
+        report["segments"],
+        choice.seconds,
+    )
+
+
+def resolved_segment_settings(settings: dict, skeleton_choice: str | Path | None) -> dict:
+    """The ``segment`` settings with ``skeleton: auto`` replaced by the sequence's choice.
+
+    Parameters
+    ----------
+    settings : dict
+        The sequence's ``segment`` config.
+    skeleton_choice : path or None
+        The ``skeleton.json`` of :func:`choose_sequence_skeleton`; needed only
+        where ``settings["skeleton"]`` is ``"auto"``.
+    """
+    if settings.get("skeleton") != "auto":
+        return settings
+    if skeleton_choice is None:
+        raise ValueError(
+            "segment.skeleton: auto is chosen per sequence; expected the sequence's "
+            "skeleton.json (stage choose-skeleton), received none"
+        )
+    chosen = read_json(skeleton_choice)["skeleton"]
+    return {**settings, "skeleton": chosen if chosen is not None else "spanning_tree"}
+
+
 def segment_scan(
     aligned: str | Path,
     index: int,
@@ -177,6 +253,7 @@ def segment_scan(
     output_arrays: str | Path,
     output_summary: str | Path,
     output_picture: str | Path,
+    skeleton_choice: str | Path | None = None,
 ) -> None:
     """Segment one aligned scan and build its hierarchy; write arrays, summary and picture.
 
@@ -193,8 +270,13 @@ def segment_scan(
         The sequence's ``segment`` config (k, bifurcation_length,
         bifurcation_unit, voxel_fraction, min_segment_fraction, skeleton,
         level_width, contact_distance, root).
+    skeleton_choice : path, optional
+        The sequence's ``skeleton.json``; needed where ``settings["skeleton"]``
+        is ``"auto"`` (see :func:`resolved_segment_settings`).
     """
     started = time.perf_counter()
+    if labels == "none":
+        settings = resolved_segment_settings(settings, skeleton_choice)
     arrays = read_npz(aligned)
     points = arrays[f"points_{index:03d}"]
     segmentation = segment_with_settings(
@@ -262,11 +344,14 @@ def match_pair(
     output_arrays: str | Path,
     output_summary: str | Path,
     skeleton: str = "spanning_tree",
+    skeleton_choice: str | Path | None = None,
 ) -> None:
     """Match the segments of scans ``pair`` = (P, Q); make the virtual segments.
 
-    ``skeleton`` is the unlabelled segmentation's (config ``segment.skeleton``):
-    with ``"level_sets"`` the walk opens junctions (see
+    ``skeleton`` is the unlabelled segmentation's (config ``segment.skeleton``;
+    ``"auto"`` is read from the sequence's ``skeleton_choice``, the
+    ``skeleton.json`` of :func:`choose_sequence_skeleton`): with
+    ``"level_sets"`` the walk opens junctions (see
     :func:`otmorph.plants.match.match_segments`).
 
     Successive scans make the animation; scans two apart make the
@@ -282,6 +367,8 @@ def match_pair(
     points_p, points_q = arrays_p["points"], arrays_q["points"]
     segmentation_p = segmentation_from_arrays(arrays_p)
     segmentation_q = segmentation_from_arrays(arrays_q)
+    if labels == "none":
+        skeleton = resolved_segment_settings({"skeleton": skeleton}, skeleton_choice)["skeleton"]
     correspondence = correspond_with_settings(
         points_p, segmentation_p, points_q, segmentation_q, labels, skeleton, settings
     )
