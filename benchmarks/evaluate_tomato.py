@@ -28,9 +28,9 @@ ROOT = Path(__file__).resolve().parents[1]
 TOMATO = ROOT.parent / "shared" / "data" / "tomato4d"
 WORK = ROOT / "benchmarks" / "output" / "tomato4d"
 SCANS = [("03-05.xyz", 0.0), ("03-06.xyz", 1.0), ("03-08.ply", 3.0), ("03-10.ply", 5.0)]
-# Wide cotyledons are not thin structures: the spanning tree cuts each into 5-8 strips; the
-# level-set skeleton keeps every leaf whole (README, "segment").
-SEGMENT = {"skeleton": "level_sets"}
+# The defaults: skeleton auto picks the level sets here (the spanning tree cuts each wide
+# cotyledon into 5-8 strips, which two dates cut differently); see segment/skeleton.json.
+SEGMENT: dict = {}
 
 
 def _seconds(log: Path) -> float:
