@@ -97,3 +97,29 @@ def test_a_branching_plant_keeps_its_axes_whole_on_the_spanning_tree():
 def test_a_sequence_needs_two_scans():
     with pytest.raises(ValueError, match="scans"):
         choose_skeleton([np.zeros((10, 3))], "z", SEGMENT)
+
+
+def test_the_stage_records_a_configured_skeleton_and_auto_needs_an_unlabelled_choice(tmp_path):
+    from otmorph.io.artifacts import read_json, write_npz
+    from otmorph.stages.plants import choose_sequence_skeleton, resolved_segment_settings
+
+    model = PlantModel([0.0, 1.0], preset="ci", seed=4)
+    scans = [synthetic_scan(model, index, labels="none").points for index in range(2)]
+    aligned = tmp_path / "aligned.npz"
+    write_npz(aligned, {f"points_{index:03d}": points for index, points in enumerate(scans)})
+    for labels, skeleton, expected in (
+        ("none", "level_sets", {"skeleton": "level_sets", "chosen_by": "config"}),
+        ("column", "auto", {"skeleton": None, "chosen_by": "labels"}),
+    ):
+        summary = tmp_path / f"{labels}.json"
+        choose_sequence_skeleton(aligned, labels, "z", {**SEGMENT, "skeleton": skeleton}, summary)
+        assert read_json(summary) == expected
+    automatic = tmp_path / "auto.json"
+    choose_sequence_skeleton(aligned, "none", "z", {**SEGMENT, "skeleton": "auto"}, automatic)
+    chosen = read_json(automatic)["skeleton"]
+    assert resolved_segment_settings({"skeleton": "auto"}, automatic) == {"skeleton": chosen}
+    assert resolved_segment_settings({"skeleton": "level_sets"}, None) == {"skeleton": "level_sets"}
+    with pytest.raises(ValueError, match=r"segment\.skeleton: auto"):
+        resolved_segment_settings({"skeleton": "auto"}, None)
+    with pytest.raises(ValueError, match=r"column\.json"):
+        resolved_segment_settings({"skeleton": "auto"}, tmp_path / "column.json")

@@ -241,7 +241,12 @@ def resolved_segment_settings(settings: dict, skeleton_choice: str | Path | None
             "skeleton.json (stage choose-skeleton), received none"
         )
     chosen = read_json(skeleton_choice)["skeleton"]
-    return {**settings, "skeleton": chosen if chosen is not None else "spanning_tree"}
+    if chosen is None:
+        raise ValueError(
+            f"{skeleton_choice}: expected the skeleton chosen for unlabelled scans, found "
+            "none (it was written for labelled scans); rerun choose-skeleton with --labels none"
+        )
+    return {**settings, "skeleton": chosen}
 
 
 def segment_scan(
