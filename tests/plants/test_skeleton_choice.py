@@ -49,6 +49,12 @@ def test_the_segment_flow_holds_the_whole_plan_and_its_marginals():
     taken = np.unique(plan.source_points)
     shares = np.bincount(segments_p[taken], minlength=4) / len(taken)
     np.testing.assert_allclose(flow.sum(axis=1), shares, atol=1e-12)
+    # another draw takes other points (every 3rd of 700 from the 2nd on)
+    other = coarse_global_plan(points_p, points_q, max_points=300, offset=0.5)
+    assert not set(np.unique(other.source_points)) & set(taken)
+    assert other.mass.sum() == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="offset"):
+        coarse_global_plan(points_p, points_q, offset=1.0)
 
 
 def _distances(middle, truth):
@@ -82,7 +88,8 @@ def test_touching_leaves_get_level_sets_and_their_animation_is_nearer_the_truth(
     assert choice.skeleton == "level_sets", choice.report()
     assert errors["level_sets"] < errors["spanning_tree"], errors
     report = choice.report()
-    assert report["agreement"]["level_sets"]["mean"] > report["agreement"]["spanning_tree"]["mean"]
+    draws = [report["agreement"][name]["draws"] for name in ("level_sets", "spanning_tree")]
+    assert all(mine > theirs for mine, theirs in zip(*draws, strict=True))
     assert len(report["agreement"]["level_sets"]["pairs"]) == 1
 
 

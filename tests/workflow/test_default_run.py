@@ -7,6 +7,7 @@ import pytest
 
 from otmorph.io.artifacts import read_json, read_npz
 from otmorph.io.ply import read_ply_vertices
+from otmorph.plants.segment import SKELETONS
 from tests.conftest import GOLDEN_REPORTS, ROOT, run_snakemake
 from tests.goldens import artifact_checksums, mismatch_report, read_goldens
 from tests.workflow.conftest import INTERRUPTIONS
@@ -303,11 +304,13 @@ def test_the_skeleton_is_chosen_per_sequence_and_its_segments_are_cut_on_it(defa
         assert choice == {"skeleton": None, "chosen_by": "labels"}
     choice = read_json(default_run / "results/plants/seedling/segment/skeleton.json")
     assert choice["chosen_by"] == "auto"
-    means = {name: value["mean"] for name, value in choice["agreement"].items()}
-    assert choice["skeleton"] == max(means, key=means.get)
+    tree, level_sets = (choice["agreement"][name]["draws"] for name in SKELETONS)
+    better = all(mine > theirs for mine, theirs in zip(level_sets, tree, strict=True))
+    assert choice["skeleton"] == ("level_sets" if better else "spanning_tree")
     for value in choice["agreement"].values():
         assert len(value["pairs"]) == 3 and 0 < min(value["pairs"]) <= max(value["pairs"]) <= 1
         assert value["mean"] == pytest.approx(np.mean(value["pairs"]))
+        assert value["mean"] == pytest.approx(np.mean(value["draws"]))
     for index in range(4):
         summary = read_json(default_run / f"results/plants/seedling/segment/scan_{index:03d}.json")
         assert summary["details"]["skeleton"] == choice["skeleton"]

@@ -38,7 +38,10 @@ class CoarsePlan:
 
 
 def coarse_global_plan(
-    points_p: np.ndarray, points_q: np.ndarray, max_points: int = DEFAULT_MAX_POINTS
+    points_p: np.ndarray,
+    points_q: np.ndarray,
+    max_points: int = DEFAULT_MAX_POINTS,
+    offset: float = 0.0,
 ) -> CoarsePlan:
     """Exact transport between at most ``max_points`` evenly taken points of each scan.
 
@@ -48,6 +51,9 @@ def coarse_global_plan(
         The two scans in one frame.
     max_points : int
         Points taken from each scan, at most (≥ 1).
+    offset : float
+        In [0, 1): every k-th point is taken from the ⌊offset · k⌋-th on, so
+        other offsets give other, disjoint subsamples where k > 1.
 
     Returns
     -------
@@ -57,9 +63,12 @@ def coarse_global_plan(
     points_q = checked_points(points_q, "points_q")
     if max_points < 1:
         raise ValueError(f"max_points: expected ≥ 1, received {max_points}")
+    if not 0.0 <= offset < 1.0:
+        raise ValueError(f"offset: expected a value in [0, 1), received {offset}")
+    steps = [max(1, -(-len(points) // max_points)) for points in (points_p, points_q)]
     picks = [
-        np.arange(0, len(points), max(1, -(-len(points) // max_points)))
-        for points in (points_p, points_q)
+        np.arange(int(offset * step), len(points), step)
+        for points, step in zip((points_p, points_q), steps, strict=True)
     ]
     x, y = points_p[picks[0]], points_q[picks[1]]
     plan = ot.emd(

@@ -19,16 +19,27 @@ segments, so what matters is how much of that flow one pairing can carry:
 scans are cut into the same parts and the plan keeps each part's mass within
 it. A blade cut into strips differently on two dates, or stem bands that
 move up a lengthening stem, spread a segment's mass over several partners
-and lose agreement. The sequence's skeleton is the one with the larger mean
-agreement over its pairs (a tie goes to the spanning tree, the thesis').
+and lose agreement.
+
+Decision. The agreement is measured on ``len(SUBSAMPLE_OFFSETS)`` coarse
+plans of other evenly taken subsamples (offsets within the step), and its
+mean over the pairs compared draw by draw: the level sets replace the
+thesis' spanning tree only where they agree better on every draw. Between
+two similar segmentations the difference is of the order of the draws'
+spread (ci plants: LS − ST from −0.006 to 0.04 across four draws), and there
+the thesis' choice stands; blades cut into strips differ far beyond it
+(touching leaves: 0.32-0.34 on every draw).
 Agreement is also 1 for one segment per scan; both skeletons cut plants into
 organ-sized parts, so the comparison is between two organ segmentations,
 never against an uncut plant.
 
-Measured on the leave-one-out suite (``benchmarks/correspondence.py``): the
-larger agreement picks the skeleton whose animation is nearer the truth in
-all 9 unlabelled synthetic cases (level sets for the drooping and touching
-plants, the spanning tree for the rosette and the six ci cases).
+Measured (docs/benchmarks.md): on the leave-one-out suite
+(``benchmarks/correspondence.py``) the choice is the skeleton whose animation
+is nearer the truth in all 9 unlabelled synthetic cases (level sets for the
+drooping and touching plants, the spanning tree for the rosette and the six
+ci cases); between successive scans of seven branching ci plants, checked at
+their midpoints, in 4 of 7 (it takes the level sets for three where the
+spanning tree is nearer).
 """
 
 from __future__ import annotations
@@ -45,6 +56,8 @@ from otmorph.plants.segment import SKELETONS, Segmentation, segment_with_setting
 
 # The config's segment.skeleton values: auto (chosen per sequence here) or one skeleton.
 SKELETON_SETTINGS = ("auto", *SKELETONS)
+# Draws of the coarse plan: where its evenly taken subsample starts within the step.
+SUBSAMPLE_OFFSETS = (0.0, 0.5, 0.25, 0.75)
 
 
 @dataclass(frozen=True)
@@ -56,7 +69,9 @@ class SkeletonChoice:
     skeleton : str
         One of :data:`otmorph.plants.segment.SKELETONS`.
     agreement : dict
-        Per skeleton: the flow agreement of every successive pair (list) and their mean.
+        Per skeleton: ``pairs``, the flow agreement of every successive pair
+        (mean over the draws); ``draws``, the mean over the pairs on each
+        draw; ``mean``, the mean of both.
     segments : dict
         Per skeleton: the segment count of every scan.
     seconds : float
@@ -76,7 +91,8 @@ class SkeletonChoice:
             "skeleton": self.skeleton,
             "chosen_by": "auto",
             "criterion": "mean over successive pairs of the largest Σ_i F_iσ(i) over one-to-one "
-            "pairings σ, F the mass one coarse global transport sends from segment i to j",
+            "pairings σ, F the mass one coarse global transport sends from segment i to j; "
+            "level_sets only where larger on every draw of the coarse plan's subsample",
             "agreement": self.agreement,
             "segments": self.segments,
         }
@@ -104,7 +120,7 @@ def flow_agreement(flow: np.ndarray) -> float:
 def choose_skeleton(
     scans: list[np.ndarray], up_axis: str, settings: dict, on_pair=None
 ) -> SkeletonChoice:
-    """The skeleton of larger mean flow agreement over the successive pairs of ``scans``.
+    """The spanning tree, or the level sets where they agree better on every draw.
 
     Parameters
     ----------
@@ -130,25 +146,31 @@ def choose_skeleton(
         ]
         for skeleton in SKELETONS
     }
-    agreement: dict[str, list[float]] = {skeleton: [] for skeleton in SKELETONS}
     pairs = list(pairwise(range(len(scans))))
+    # values[skeleton][pair, draw]
+    values = {skeleton: np.zeros((len(pairs), len(SUBSAMPLE_OFFSETS))) for skeleton in SKELETONS}
     for number, (p, q) in enumerate(pairs):
-        plan = coarse_global_plan(scans[p], scans[q])
-        for skeleton in SKELETONS:
-            first, second = segmentations[skeleton][p], segmentations[skeleton][q]
-            flow = segment_flow(
-                plan, first.point_segments, first.count, second.point_segments, second.count
-            )
-            agreement[skeleton].append(flow_agreement(flow))
+        for draw, offset in enumerate(SUBSAMPLE_OFFSETS):
+            plan = coarse_global_plan(scans[p], scans[q], offset=offset)
+            for skeleton in SKELETONS:
+                first, second = segmentations[skeleton][p], segmentations[skeleton][q]
+                flow = segment_flow(
+                    plan, first.point_segments, first.count, second.point_segments, second.count
+                )
+                values[skeleton][number, draw] = flow_agreement(flow)
         if on_pair is not None:
             on_pair(number + 1, len(pairs))
-    means = {skeleton: float(np.mean(values)) for skeleton, values in agreement.items()}
-    # Ties go to the first skeleton (the thesis' spanning tree).
-    chosen = max(SKELETONS, key=lambda skeleton: (means[skeleton], -SKELETONS.index(skeleton)))
+    draws = {skeleton: values[skeleton].mean(axis=0) for skeleton in SKELETONS}
+    thesis, other = SKELETONS
+    chosen = other if bool((draws[other] > draws[thesis]).all()) else thesis
     return SkeletonChoice(
         chosen,
         {
-            skeleton: {"pairs": agreement[skeleton], "mean": means[skeleton]}
+            skeleton: {
+                "pairs": values[skeleton].mean(axis=1).tolist(),
+                "draws": draws[skeleton].tolist(),
+                "mean": float(values[skeleton].mean()),
+            }
             for skeleton in SKELETONS
         },
         {skeleton: [s.count for s in segmentations[skeleton]] for skeleton in SKELETONS},
