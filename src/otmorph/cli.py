@@ -329,18 +329,16 @@ def _segment(arguments):
     }
 
 
+# The segment parameters of unlabelled scans (options of segment and choose-skeleton).
+SEGMENT_SETTINGS = (
+    "k", "bifurcation_length", "bifurcation_unit", "voxel_fraction", "min_segment_fraction",
+    "skeleton", "level_width", "bifurcation_rule",
+)  # fmt: skip
+
+
 def _segment_settings(arguments) -> dict:
     """The unlabelled-scan ``segment`` settings given on the command line."""
-    return {
-        "k": arguments.k,
-        "bifurcation_length": arguments.bifurcation_length,
-        "bifurcation_unit": arguments.bifurcation_unit,
-        "voxel_fraction": arguments.voxel_fraction,
-        "min_segment_fraction": arguments.min_segment_fraction,
-        "skeleton": arguments.skeleton,
-        "level_width": arguments.level_width,
-        "bifurcation_rule": arguments.bifurcation_rule,
-    }
+    return {name: getattr(arguments, name) for name in SEGMENT_SETTINGS}
 
 
 def _choose_skeleton(arguments):
@@ -619,14 +617,8 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("--index", type=int, required=True)
     add_option(command, "plants.labels")
     add_option(command, "plants.up_axis")
-    add_option(command, "plants.segment.k")
-    add_option(command, "plants.segment.bifurcation_length")
-    add_option(command, "plants.segment.bifurcation_unit")
-    add_option(command, "plants.segment.voxel_fraction")
-    add_option(command, "plants.segment.min_segment_fraction")
-    add_option(command, "plants.segment.skeleton")
-    add_option(command, "plants.segment.level_width")
-    add_option(command, "plants.segment.bifurcation_rule")
+    for name in SEGMENT_SETTINGS:
+        add_option(command, f"plants.segment.{name}")
     add_option(command, "plants.segment.contact_distance")
     add_option(command, "plants.segment.root")
     command.add_argument("--output-arrays", required=True)
@@ -641,17 +633,8 @@ def build_parser() -> argparse.ArgumentParser:
     command.add_argument("aligned", help="aligned.npz of the sequence")
     add_option(command, "plants.labels")
     add_option(command, "plants.up_axis")
-    for key in (
-        "k",
-        "bifurcation_length",
-        "bifurcation_unit",
-        "voxel_fraction",
-        "min_segment_fraction",
-        "skeleton",
-        "level_width",
-        "bifurcation_rule",
-    ):
-        add_option(command, f"plants.segment.{key}")
+    for name in SEGMENT_SETTINGS:
+        add_option(command, f"plants.segment.{name}")
     command.add_argument("--output-summary", required=True, help="skeleton.json to write")
     command.set_defaults(stage=_choose_skeleton)
 
