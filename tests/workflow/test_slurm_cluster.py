@@ -7,7 +7,7 @@ single-node ``slurm.conf`` in a temporary state folder (no accounting, no
 cgroups; copied to ``/etc/slurm/slurm.conf`` for the job steps, the previous
 file restored afterwards), runs a part of the ``ci`` dataset with
 ``--workflow-profile profiles/slurm`` (one plant sequence, two paints, their mix:
-every rule of the workflow, 53 jobs, against 123 for the whole dataset) and
+every rule of the workflow, 54 jobs, against 126 for the whole dataset) and
 compares every artifact's checksum with the local run's goldens. A failing
 rule must fail the run with the rule's log named. The daemons are stopped by
 their pid files.
@@ -258,10 +258,10 @@ def test_the_ci_run_through_slurm_gives_the_local_bytes(slurm, tmp_path, capsys)
             f"\nSLURM run of the ci part: {len(job_ids)} jobs in "
             f"{time.monotonic() - started:.0f} s; first and last: {job_ids[:1]} {job_ids[-1:]}"
         )
-    assert len(job_ids) == 53  # every job but the local target rule `all`
+    assert len(job_ids) == 54  # every job but the local target rule `all`
     goldens = {name: digest for name, digest in read_goldens().items() if _in_part(name)}
     checksums = artifact_checksums(tmp_path)
-    assert len(goldens) == 142
+    assert len(goldens) == 143
     assert sorted(checksums) == sorted(goldens)
     assert [name for name in goldens if goldens[name] != checksums[name]] == []
 
