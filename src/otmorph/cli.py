@@ -318,7 +318,7 @@ def _segment(arguments):
         "labels": arguments.labels,
         "up_axis": arguments.up_axis,
         "settings": {
-            **_segment_settings(arguments),
+            **_settings(arguments, SEGMENT_SETTINGS),
             "contact_distance": arguments.contact_distance,
             "root": root,
         },
@@ -336,9 +336,9 @@ SEGMENT_SETTINGS = (
 )  # fmt: skip
 
 
-def _segment_settings(arguments) -> dict:
-    """The unlabelled-scan ``segment`` settings given on the command line."""
-    return {name: getattr(arguments, name) for name in SEGMENT_SETTINGS}
+def _settings(arguments, names) -> dict:
+    """The config section of ``names`` (SEGMENT_SETTINGS, TRANSPORT_SETTINGS) from the options."""
+    return {name: getattr(arguments, name) for name in names}
 
 
 def _choose_skeleton(arguments):
@@ -348,7 +348,7 @@ def _choose_skeleton(arguments):
         "aligned": arguments.aligned,
         "labels": arguments.labels,
         "up_axis": arguments.up_axis,
-        "settings": _segment_settings(arguments),
+        "settings": _settings(arguments, SEGMENT_SETTINGS),
         "output_summary": arguments.output_summary,
     }
 
@@ -361,7 +361,7 @@ def _ot_solve(arguments):
         "segment_q": arguments.target,
         "match_arrays": arguments.match_arrays,
         "match_summary": arguments.match_summary,
-        "settings": _transport_settings(arguments),
+        "settings": _settings(arguments, TRANSPORT_SETTINGS),
         "decay_mode": arguments.decay,
         "threads": arguments.threads,
         "output_arrays": arguments.output_arrays,
@@ -382,11 +382,6 @@ TRANSPORT_SETTINGS = (
 def _add_transport_options(command) -> None:
     for name in TRANSPORT_SETTINGS:
         add_option(command, f"plants.transport.{name}")
-
-
-def _transport_settings(arguments) -> dict:
-    """The config's ``transport`` section, from the options :func:`_add_transport_options` adds."""
-    return {name: getattr(arguments, name) for name in TRANSPORT_SETTINGS}
 
 
 def _frames(arguments):
@@ -410,7 +405,7 @@ def _evaluate(arguments):
         "align_summary": arguments.align_summary,
         "transports": arguments.transports,
         "times": arguments.times,
-        "settings": _transport_settings(arguments),
+        "settings": _settings(arguments, TRANSPORT_SETTINGS),
         "up_axis": arguments.up_axis,
         "threads": arguments.threads,
         "truths": arguments.truths,

@@ -108,7 +108,7 @@ def test_a_sequence_needs_two_scans():
 
 def test_the_stage_records_a_configured_skeleton_and_auto_needs_an_unlabelled_choice(tmp_path):
     from otmorph.io.artifacts import read_json, write_npz
-    from otmorph.stages.plants import choose_sequence_skeleton, resolved_segment_settings
+    from otmorph.stages.plants import choose_sequence_skeleton, resolved_skeleton
 
     model = PlantModel([0.0, 1.0], preset="ci", seed=4)
     scans = [synthetic_scan(model, index, labels="none").points for index in range(2)]
@@ -124,9 +124,9 @@ def test_the_stage_records_a_configured_skeleton_and_auto_needs_an_unlabelled_ch
     automatic = tmp_path / "auto.json"
     choose_sequence_skeleton(aligned, "none", "z", {**SEGMENT, "skeleton": "auto"}, automatic)
     chosen = read_json(automatic)["skeleton"]
-    assert resolved_segment_settings({"skeleton": "auto"}, automatic) == {"skeleton": chosen}
-    assert resolved_segment_settings({"skeleton": "level_sets"}, None) == {"skeleton": "level_sets"}
+    assert resolved_skeleton("auto", automatic) == chosen
+    assert resolved_skeleton("level_sets", None) == "level_sets"
     with pytest.raises(ValueError, match=r"segment\.skeleton: auto"):
-        resolved_segment_settings({"skeleton": "auto"}, None)
+        resolved_skeleton("auto", None)
     with pytest.raises(ValueError, match=r"column\.json"):
-        resolved_segment_settings({"skeleton": "auto"}, tmp_path / "column.json")
+        resolved_skeleton("auto", tmp_path / "column.json")

@@ -179,7 +179,8 @@ def choose_sequence_skeleton(
     """Resolve ``segment.skeleton`` for a whole sequence; write the choice and its figures.
 
     With ``skeleton: auto`` on unlabelled scans every scan is segmented with
-    both skeletons and the one of larger flow agreement is chosen
+    both skeletons, and the level sets replace the spanning tree where their
+    flow agreement is larger on every draw
     (:func:`otmorph.plants.skeleton_choice.choose_skeleton`); a configured
     skeleton is recorded as given; labelled scans are segmented by their
     labels and use none.
@@ -222,19 +223,19 @@ def choose_sequence_skeleton(
     )
 
 
-def resolved_segment_settings(settings: dict, skeleton_choice: str | Path | None) -> dict:
-    """The ``segment`` settings with ``skeleton: auto`` replaced by the sequence's choice.
+def resolved_skeleton(skeleton: str, skeleton_choice: str | Path | None) -> str:
+    """``segment.skeleton`` with ``auto`` replaced by the sequence's choice.
 
     Parameters
     ----------
-    settings : dict
-        The sequence's ``segment`` config.
+    skeleton : str
+        The sequence's configured skeleton.
     skeleton_choice : path or None
         The ``skeleton.json`` of :func:`choose_sequence_skeleton`; needed only
-        where ``settings["skeleton"]`` is ``"auto"``.
+        where ``skeleton`` is ``"auto"``.
     """
-    if settings.get("skeleton") != "auto":
-        return settings
+    if skeleton != "auto":
+        return skeleton
     if skeleton_choice is None:
         raise ValueError(
             "segment.skeleton: auto is chosen per sequence; expected the sequence's "
@@ -246,7 +247,7 @@ def resolved_segment_settings(settings: dict, skeleton_choice: str | Path | None
             f"{skeleton_choice}: expected the skeleton chosen for unlabelled scans, found "
             "none (it was written for labelled scans); rerun choose-skeleton with --labels none"
         )
-    return {**settings, "skeleton": chosen}
+    return chosen
 
 
 def segment_scan(
@@ -277,11 +278,14 @@ def segment_scan(
         level_width, contact_distance, root).
     skeleton_choice : path, optional
         The sequence's ``skeleton.json``; needed where ``settings["skeleton"]``
-        is ``"auto"`` (see :func:`resolved_segment_settings`).
+        is ``"auto"`` (see :func:`resolved_skeleton`).
     """
     started = time.perf_counter()
     if labels == "none":
-        settings = resolved_segment_settings(settings, skeleton_choice)
+        settings = {
+            **settings,
+            "skeleton": resolved_skeleton(settings["skeleton"], skeleton_choice),
+        }
     arrays = read_npz(aligned)
     points = arrays[f"points_{index:03d}"]
     segmentation = segment_with_settings(
@@ -373,7 +377,7 @@ def match_pair(
     segmentation_p = segmentation_from_arrays(arrays_p)
     segmentation_q = segmentation_from_arrays(arrays_q)
     if labels == "none":
-        skeleton = resolved_segment_settings({"skeleton": skeleton}, skeleton_choice)["skeleton"]
+        skeleton = resolved_skeleton(skeleton, skeleton_choice)
     correspondence = correspond_with_settings(
         points_p, segmentation_p, points_q, segmentation_q, labels, skeleton, settings
     )
