@@ -565,7 +565,7 @@ CASES["  the same with solver auto and max_gap null (one solve per network-simpl
     + _PAIR_TRANSPORT
 )
 CASES[
-    "  the same with solver auto and max_gap 0.02 (the default: priced_sinkhorn from 50,000 "
+    "  the same with solver auto and max_gap 0.02 (the default: priced_sinkhorn from 32,000 "
     "points, the network simplex's problems priced)"
 ] = (
     "PRESET = 'large'\nSOLVER = 'auto'\nMAX_GAP = 0.02\n"

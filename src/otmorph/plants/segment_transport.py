@@ -48,7 +48,7 @@ from otmorph.transport import (
 SOLVERS = ("auto", "network_simplex", "sinkhorn", "priced_sinkhorn")
 # solver auto: problems with at least this many points (both sides together) go to
 # priced_sinkhorn, smaller ones to the network simplex (see resolved_solver)
-AUTO_POINTS = 50_000
+AUTO_POINTS = 32_000
 PREALIGNMENTS = ("gaussian", "none")
 # Covariances get this share of their mean variance on the diagonal, so that flat
 # leaves and thin stems (rank-deficient covariances) still have a map.
@@ -276,21 +276,27 @@ def resolved_solver(settings: TransportSettings, source_points: int, target_poin
 
     auto: priced_sinkhorn from ``settings.auto_points`` points (both sides
     together), the network simplex below. The network simplex's pivoting grows
-    much faster than linearly with the points and with how far mass moves;
-    the priced route's Sinkhorn passes grow about linearly with the edges, but
-    its certificates and start cost seconds even on small problems. Measured
-    side by side (2 cores, one thread each; ``docs/benchmarks.md``), network
-    simplex against priced_sinkhorn:
+    much faster than linearly with the points and with how far mass moves, and
+    with ``max_gap`` (default 2 %) it prices its support and solves again; the
+    priced route's Sinkhorn passes grow about linearly with the edges, but its
+    certificates and start cost seconds even on small problems. Measured side
+    by side at the default ``max_gap`` (2 cores, one thread each;
+    ``benchmarks/transport_crossover.py``, ``docs/benchmarks.md``), network
+    simplex against priced_sinkhorn on the 18 segment problems of up to 36k
+    points of tomato4d's five pairs and the synthetic ``large`` pair:
 
-    - the synthetic ``large`` pair's 22 segment problems of 3k–34k points: the
-      network simplex faster on 19 (by 1.2–17×), at most 0.3 s slower on 3;
-    - subsamples of that pair's 29k × 88k stem problem: 4.1 / 8.8 s at 29k
-      points, 16.7 / 17.1 s at 59k, 43.8 / 30.6 s at 88k, 96 / 52 s at 118k;
-    - subsamples of tomato4d days 1 → 3: 21.6 / 4.7 s at 57k points, 81 / 35 s
-      at 115k; the whole clouds (230k) 257 / 34 s.
+    - from 32k points (5 problems, 32k–36k) the priced route faster on all
+      five, by 2.0–12× (tomato4d days 0 → 1, 8,900 × 24,949 points: 21.1
+      against 1.8 s);
+    - below (13 problems, 9k–31k) the priced route faster on 7 (by up to
+      5.5×), the network simplex on 5 (by up to 10×, three of them where one
+      side holds 6–11 times the other's points: 2,636 × 15,812 points, 2.4
+      against 23.3 s), one a tie; two of the priced plans there missed 2 %
+      (3.1 and 5.4 %).
 
-    Beyond it the priced route also certifies its plans (gaps ≤ 1.5 % there,
-    the network simplex's bounds 3–92 %). With ``guide: none`` auto keeps the
+    Before ``max_gap`` was the default (one network-simplex solve, no pricing),
+    the crossover lay above 34k points, at 50k (``docs/benchmarks.md``).
+    With ``guide: none`` auto keeps the
     network simplex whatever the size: the priced route's start and its ε
     come from the coarse transport, and without them it prices the raw
     support round after round (tomato4d days 0 → 3 as whole clouds on the raw

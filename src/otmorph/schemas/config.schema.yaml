@@ -231,10 +231,10 @@ properties:
               enum: [auto, network_simplex, sinkhorn, priced_sinkhorn]
               default: auto
             auto_points:
-              description: auto; problems with at least this many points (source and target segment together) go to priced_sinkhorn, smaller ones to network_simplex. Measured on 2 cores, the network simplex was faster on segment problems of up to 34k points, the priced route from 57k (tomato4d subsampled to 57k points 4.7 s against 21.6 s, a synthetic stem problem of 88k points 31 s against 44 s, tomato4d's whole 230k points 34 s against 257 s), and only the priced route certifies large problems within a few percent. With guide none, auto keeps network_simplex (the priced route starts from the coarse transport).
+              description: auto; problems with at least this many points (source and target segment together) go to priced_sinkhorn, smaller ones to network_simplex. Measured on 2 cores at the default max_gap (where the network simplex prices its support and solves again), on the 18 segment problems of up to 36k points of tomato4d and a synthetic tree pair, the priced route was faster on all 5 problems from 32k points (2 to 12 times; subsamples of tomato4d days 1 -> 3, 57k and 115k points, 10 and 20 times); below, either could be faster (the network simplex by up to 10 times, mostly where one side holds 6 to 11 times the other's points). With guide none, auto keeps network_simplex (the priced route starts from the coarse transport).
               type: integer
               minimum: 1
-              default: 50000
+              default: 32000
             k:
               description: Neighbours in each direction of the sparse kNN support.
               type: integer
