@@ -26,6 +26,7 @@ certified gap of both, and their ratio.
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 from pathlib import Path
 
@@ -36,11 +37,10 @@ TOMATO = ROOT.parent / "shared" / "data" / "tomato4d"
 OUTPUT = ROOT / "benchmarks" / "output" / "transport_crossover.md"
 
 
-def large_pair_stem() -> tuple[np.ndarray, np.ndarray]:
-    """The largest matched problem of the synthetic ``large`` pair, pre-aligned."""
-    from otmorph.plants.match import match_segments
+@functools.cache
+def _large_pair():
+    """The synthetic ``large`` pair's two clouds and their segmentations, made once a run."""
     from otmorph.plants.segment import segment_thin_structures
-    from otmorph.plants.segment_transport import gaussian_prealignment
     from otmorph.synthetic.plants import PlantModel, synthetic_scan
 
     model = PlantModel([0.0, 1.0], preset="large", seed=1)
@@ -49,6 +49,15 @@ def large_pair_stem() -> tuple[np.ndarray, np.ndarray]:
         segment_thin_structures(cloud, voxel_fraction=0.02, min_segment_fraction=0.01)
         for cloud in clouds
     ]
+    return clouds, segmentations
+
+
+def large_pair_stem() -> tuple[np.ndarray, np.ndarray]:
+    """The largest matched problem of the synthetic ``large`` pair (the walk), pre-aligned."""
+    from otmorph.plants.match import match_segments
+    from otmorph.plants.segment_transport import gaussian_prealignment
+
+    clouds, segmentations = _large_pair()
     matches = match_segments(
         clouds[0], segmentations[0], clouds[1], segmentations[1], merge=True, rescue_factor=2.0
     )
@@ -73,18 +82,11 @@ def tomato_days_one_and_three() -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def large_pair_problems() -> list[tuple[np.ndarray, np.ndarray]]:
-    """Every matched problem of the synthetic ``large`` pair (workflow matching), pre-aligned."""
+    """Every matched problem of the synthetic ``large`` pair (``correspond``), pre-aligned."""
     from otmorph.plants.correspondence import correspond
-    from otmorph.plants.segment import segment_thin_structures
     from otmorph.plants.segment_transport import gaussian_prealignment
-    from otmorph.synthetic.plants import PlantModel, synthetic_scan
 
-    model = PlantModel([0.0, 1.0], preset="large", seed=1)
-    clouds = [synthetic_scan(model, index, labels="none").points for index in (0, 1)]
-    segmentations = [
-        segment_thin_structures(cloud, voxel_fraction=0.02, min_segment_fraction=0.01)
-        for cloud in clouds
-    ]
+    clouds, segmentations = _large_pair()
     found = []
     for match in correspond(clouds[0], segmentations[0], clouds[1], segmentations[1]).matches:
         if match.kind == "matched":
