@@ -195,15 +195,21 @@ def _relaxed_rate(plain_rate, omega):
 
 
 def test_a_relaxation_below_the_optimum_is_raised_to_it():
-    from otmorph.transport._sinkhorn import CHECK_EVERY, RAISE_WINDOW, _raised_relaxation
+    from otmorph.transport._sinkhorn import (
+        CHECK_EVERY,
+        MAX_ACCELERATED_RELAXATION,
+        RAISE_WINDOW,
+        _raised_relaxation,
+    )
 
-    for plain_rate in (0.99, 0.999, 0.9999):
+    # the last optimum (1.9937) lies above the plain iterations' cap of 1.99
+    for plain_rate in (0.99, 0.999, 0.9999, 0.99999):
         optimum = 2 / (1 + np.sqrt(1 - plain_rate))
         for omega in (1.2, 1.6, optimum - 0.01):
             rate = _relaxed_rate(plain_rate, omega)
             history = list(0.05 * rate ** (CHECK_EVERY * np.arange(RAISE_WINDOW + 3)))
             raised = _raised_relaxation(history, omega)
-            assert raised == pytest.approx(min(optimum, 1.99), abs=1e-6)
+            assert raised == pytest.approx(min(optimum, MAX_ACCELERATED_RELAXATION), abs=1e-6)
             # too few checks at this ω: unchanged
             assert _raised_relaxation(history[: RAISE_WINDOW - 1], omega) == omega
 

@@ -49,6 +49,12 @@ from otmorph.transport._support import Support
 
 CHECK_EVERY = 10
 MAX_RELAXATION = 1.99
+# The accelerated iterations' ω may come nearer 2: at the priced route's ε the optimum ω is
+# often above 1.99 (tomato4d and synthetic segments ≥ 32k points: estimated up to 1.997), and
+# the ω those iterations re-estimate (:func:`_raised_relaxation`) is checked by the decay
+# it gives. 16 problems of 32k–169k points: 53,240 → 45,020 iterations, every one within
+# max_gap (``docs/benchmarks.md``).
+MAX_ACCELERATED_RELAXATION = 1.999
 PARALLEL_EDGES = 1_000_000
 
 
@@ -253,6 +259,7 @@ def _run_stages(
     epsilon = stages[-1]
     iterations, absorptions, stage_log = 0, 0, []
     error = np.inf
+    cap = MAX_ACCELERATED_RELAXATION if accelerated else MAX_RELAXATION
     for stage_epsilon in stages:
         final = stage_epsilon == epsilon
         stage_tol = tol if final else max(tol, 1e-2)
@@ -271,7 +278,7 @@ def _run_stages(
                 if error <= stage_tol:
                     break
                 history.append(error)
-                relaxed = _relaxation(history, omega)
+                relaxed = _relaxation(history, omega, cap)
                 if accelerated and relaxed == omega > 1.0:
                     relaxed = _raised_relaxation(history[since:], omega)
                 if relaxed != omega:
@@ -499,12 +506,12 @@ def _marginal_error(values, by_column, row_starts, column_starts, a, b) -> float
     return float(row_error + column_error)
 
 
-def _relaxation(history: list[float], omega: float) -> float:
+def _relaxation(history: list[float], omega: float, cap: float = MAX_RELAXATION) -> float:
     """Over-relaxation factor from the observed contraction of the marginal error.
 
     At ω = 1 the per-iteration rate θ is estimated over the last 10 checks
     (100 iterations) once 20 checks exist, and ω = 2 / (1 + sqrt(1 − θ))
-    (capped at 1.99) is used for the rest of the ε stage; an earlier estimate
+    (at most ``cap``) is used for the rest of the ε stage; an earlier estimate
     misses the slowest modes (10k helix: 12.4k iterations after 50, 9.1k after
     100, 10.3k after 200). Over-relaxed iterations are not
     monotone, so only an error 1000 times above its minimum (divergence)
@@ -516,13 +523,13 @@ def _relaxation(history: list[float], omega: float) -> float:
     if omega == 1.0 and len(history) >= 20:
         rate = (history[-1] / history[-11]) ** (1.0 / (10 * CHECK_EVERY))
         if 0 < rate < 1:
-            return _optimal_relaxation(rate)
+            return _optimal_relaxation(rate, cap)
     return omega
 
 
-def _optimal_relaxation(plain_rate: float) -> float:
-    """ω = 2 / (1 + √(1 − θ)) for the plain iteration's rate θ, capped at ``MAX_RELAXATION``."""
-    return float(min(MAX_RELAXATION, 2.0 / (1.0 + np.sqrt(1.0 - plain_rate))))
+def _optimal_relaxation(plain_rate: float, cap: float = MAX_RELAXATION) -> float:
+    """ω = 2 / (1 + √(1 − θ)) for the plain iteration's rate θ, at most ``cap``."""
+    return float(min(cap, 2.0 / (1.0 + np.sqrt(1.0 - plain_rate))))
 
 
 # checks (of CHECK_EVERY iterations) of monotone decay that re-estimate ω
@@ -541,7 +548,7 @@ def _raised_relaxation(history: list[float], omega: float) -> float:
     follow from the plain one's θ by Young's relation (λ + ω − 1)² = λ ω² θ.
     Below the optimal ω the slowest λ is real and the error decays
     monotonically, so λ measured over the last ``RAISE_WINDOW`` checks gives θ
-    and the optimal ω = 2 / (1 + √(1 − θ)) (capped at 1.99). Above it λ is
+    and the optimal ω = 2 / (1 + √(1 − θ)) (at most ``MAX_ACCELERATED_RELAXATION``). Above it λ is
     complex, of modulus ω − 1, and the error oscillates: no raise. Far from
     the fixed point the relation can promise too much: on a 50k × 180k
     tomato4d problem a raise at marginal error 0.015 diverged, and
@@ -561,7 +568,7 @@ def _raised_relaxation(history: list[float], omega: float) -> float:
     plain = (rate + omega - 1.0) ** 2 / (rate * omega**2)
     if not plain < 1:
         return omega
-    return max(omega, _optimal_relaxation(plain))
+    return max(omega, _optimal_relaxation(plain, MAX_ACCELERATED_RELAXATION))
 
 
 def _epsilon_stages(largest_cost: float, epsilon: float) -> list[float]:
