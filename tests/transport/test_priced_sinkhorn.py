@@ -169,3 +169,29 @@ def test_the_first_epsilon_is_small_enough_for_the_gap_asked_for(rng, case):
         assert result.diagnostics["lower_bound"] <= optimum * (1 + 1e-9)
         first[max_gap] = levels[0]["epsilon"]
     assert first[0.05] > first[0.02] > first[0.01]
+
+
+def test_local_pricing_searches_at_a_loose_error_and_certifies_at_pricing_tol(rng):
+    """Runs between local pricing rounds stop at SEARCH_TOL while a round adds pairs; the
+    certificate and the plan come from runs to pricing_tol and tol."""
+    from otmorph.transport._priced_sinkhorn import SEARCH_TOL, SETTLED_SHARE
+
+    x, y = _turned_leaf(rng, 700, 900)
+    result = priced_sinkhorn(x, y, guide="none", pricing_tol=1e-2)
+    log = result.diagnostics["round_log"]
+    searched = [run for run in log if run["tolerance"] == SEARCH_TOL]
+    # the raw support lacks pairs: the first runs search, stopping early, and add pairs
+    assert searched and log[0] is searched[0]
+    assert all(1e-2 < run["marginal_error"] <= SEARCH_TOL for run in searched)
+    for run, following in itertools.pairwise(log):
+        if run["tolerance"] == SEARCH_TOL:
+            # a round adding more than SETTLED_SHARE searches on; a settled one (its pairs
+            # kept) goes on to pricing_tol at the same ε
+            settled = run["priced"] <= SETTLED_SHARE * run["edges"]
+            assert following["tolerance"] == (1e-2 if settled else SEARCH_TOL)
+            assert following["epsilon"] == run["epsilon"]
+            assert following["edges"] == run["edges"] + run["priced"]
+    # no search run is certified; every certified run went to pricing_tol or tol
+    certified = [run for run in log if "lower_bound" in run]
+    assert certified and all(run["tolerance"] in (1e-2, 1e-3) for run in certified)
+    assert result.diagnostics["optimality_gap"] < 0.02 and result.marginal_error <= 1e-3

@@ -28,7 +28,9 @@ So this route (multiscale Sinkhorn with Schmitzer's shielding):
    ``LOCAL_NEIGHBOURS`` nearest points of the other cloud are tried (plain
    k-d tree queries) and the pairs of negative reduced cost C_ij − f_i − g_j
    join the support; Sinkhorn goes on warm while a round adds more than 1 %
-   of the edges;
+   of the edges, each run stopping at the marginal error ``SEARCH_TOL``
+   (0.1: the next round's pairs throw the iterate back anyway), and once a
+   round settles, on to ``pricing_tol`` and priced once more there;
 5. settled locally, the certificate's lower bound (below), whose two
    c-transforms also give every point's globally least reduced-cost
    partner: those pricing below zero join the support (global pricing), and
@@ -75,6 +77,10 @@ MAX_PRICING_ROUNDS = 16
 LOCAL_NEIGHBOURS = 8  # points of the other cloud tried around each point's image
 # pricing stops when a round adds no more than this share of the support's edges
 SETTLED_SHARE = 1e-2
+# While local pricing still adds more than SETTLED_SHARE, the runs between its rounds stop at
+# this marginal error: each round's new pairs throw the iterate back, so converging further
+# first is wasted (16 problems of 32k-169k points: 45,020 -> 31,420 iterations).
+SEARCH_TOL = 0.1
 # ε is halved while the certified gap exceeds max_gap, down to the first ε / 2**this
 MAX_HALVINGS = 4
 # The certified gap of a plan at ε, per unit mass, is about d ε on d-dimensional clouds: the
@@ -151,7 +157,9 @@ def priced_sinkhorn(
     tol : float
         Marginal L1 error of the returned plan.
     pricing_tol : float
-        Marginal L1 error at which each pricing round looks for missing pairs.
+        Marginal L1 error at which the potentials are certified and priced over
+        all pairs (local pricing searches at ``SEARCH_TOL`` first, where that is
+        larger).
     max_gap : float
         The certified gap asked for: it sets the first ε, and while the gap
         exceeds it ε is halved and the problem priced and solved again from
@@ -205,16 +213,19 @@ def priced_sinkhorn(
     relaxation = 1.0  # ω, carried from run to run
     while True:  # one ε level
         priced_rounds, level_upper, estimate = 0, None, None
+        # local pricing searches at SEARCH_TOL until a round settles, then runs to pricing_tol
+        searching = SEARCH_TOL > pricing_tol
         while True:  # pricing rounds at this ε
+            run_tol = SEARCH_TOL if searching and priced_rounds < max_rounds else pricing_tol
             run, values = _logged_run(
-                support, a, b, f, g, stages, pricing_tol, max_iter, threads, relaxation
+                support, a, b, f, g, stages, run_tol, max_iter, threads, relaxation
             )
             f, g, iterations = run.f, run.g, iterations + run.iterations
             plan_support = support  # the support ``values`` lives on
             relaxation = run.record["relaxation"]  # the next run goes on from it
             rounds.append(run.record)
             stages = [epsilon]  # later runs start warm
-            if run.error > pricing_tol:
+            if run.error > run_tol:
                 refinement = "not converged"
                 upper = level_upper = feasible_plan_cost(x, y, a, b, support, values)
                 break
@@ -229,6 +240,13 @@ def priced_sinkhorn(
                     rounds[-1]["priced"] = added
                     priced_rounds += 1
                     support = grown
+                    continue
+                if run_tol > pricing_tol:
+                    # settled locally: its pairs kept (16 problems of 32k-169k points:
+                    # 31,420 iterations with them, 34,720 without), on to pricing_tol
+                    rounds[-1]["priced"] = added
+                    priced_rounds += 1
+                    support, searching = grown, False
                     continue
             # Settled locally (or no rounds left). Certified here, at pricing_tol: settled,
             # the lower bound is mostly set by ε and moves little in the polish (a tomato4d
@@ -449,6 +467,7 @@ def _logged_run(support, a, b, f, g, stages, tol, max_iter, threads, relaxation=
     values = np.exp((run.f[support.rows] + run.g[support.columns] - support.costs) / epsilon)
     record = {
         "epsilon": float(epsilon),
+        "tolerance": float(tol),
         "edges": len(support.rows),
         "iterations": run.iterations,
         "marginal_error": run.error,
