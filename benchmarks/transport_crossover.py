@@ -96,15 +96,15 @@ def large_pair_problems() -> list[tuple[np.ndarray, np.ndarray]]:
     return found
 
 
-def segment_problems(limit: int) -> list[tuple[str, np.ndarray, np.ndarray]]:
-    """(case, x, y) of every matched problem of at most ``limit`` points, smallest first."""
+def segment_problems(limit: float, smallest: int = 0) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """(case, x, y) of every matched problem of ``smallest`` to ``limit`` points, smallest first."""
     from transport_solvers import RESULTS, problems
 
     found = [("large pair", x, y) for x, y in large_pair_problems()]
     for pair in ("000_001", "001_002", "002_003", "000_002", "001_003"):
         if (RESULTS / f"match/{pair}.json").exists():
             found += [(f"tomato4d {pair}", x, y) for x, y in problems(pair)]
-    found = [case for case in found if len(case[1]) + len(case[2]) <= limit]
+    found = [case for case in found if smallest <= len(case[1]) + len(case[2]) <= limit]
     return sorted(found, key=lambda case: (len(case[1]) + len(case[2]), case[0]))
 
 
