@@ -236,17 +236,13 @@ def priced_sinkhorn(
                 local = _local_violations(x, y, trees, f, g, support, values, slack)
                 grown = with_pairs(support, *local, x, y)
                 added = len(grown.rows) - len(support.rows)
-                if added > SETTLED_SHARE * len(support.rows):
+                unsettled = added > SETTLED_SHARE * len(support.rows)
+                # a search round that settles keeps its pairs too (16 problems of 32k-169k
+                # points: 31,420 iterations with them, 34,720 without), then on to pricing_tol
+                if unsettled or run_tol > pricing_tol:
                     rounds[-1]["priced"] = added
                     priced_rounds += 1
-                    support = grown
-                    continue
-                if run_tol > pricing_tol:
-                    # settled locally: its pairs kept (16 problems of 32k-169k points:
-                    # 31,420 iterations with them, 34,720 without), on to pricing_tol
-                    rounds[-1]["priced"] = added
-                    priced_rounds += 1
-                    support, searching = grown, False
+                    support, searching = grown, searching and unsettled
                     continue
             # Settled locally (or no rounds left). Certified here, at pricing_tol: settled,
             # the lower bound is mostly set by ε and moves little in the polish (a tomato4d
