@@ -620,9 +620,11 @@ _MILLION = "million-point pair 1M → 1M: segment + match + ot (network simplex,
 CASES[_MILLION] = (
     "PRESET = 'million'\n" + _PAIR_SCANS + "# timed\n" + _PAIR_PROBLEMS + _PAIR_TRANSPORT
 )
-_MILLION_AUTO = "  the same with solver auto (the default; 1 run)"
+# MAX_GAP as in the config's default: without it the case ran max_gap null (one solve per
+# network-simplex problem), which its name did not say until stop 31
+_MILLION_AUTO = "  the same at the defaults (solver auto, max_gap 0.02; 1 run)"
 CASES[_MILLION_AUTO] = (
-    "PRESET = 'million'\nSOLVER = 'auto'\n"
+    "PRESET = 'million'\nSOLVER = 'auto'\nMAX_GAP = 0.02\n"
     + _PAIR_SCANS
     + "# timed\n"
     + _PAIR_PROBLEMS

@@ -187,6 +187,30 @@ def test_the_accelerated_iterations_converge_to_the_same_plan(rng):
         assert np.abs(plans[True] - plans[False]).sum() < 10 * tol
 
 
+def test_a_run_that_goes_straight_on_behaves_as_one_uninterrupted_run():
+    """With the checks of the run before, ω is estimated where one long run would estimate it."""
+    from otmorph.transport._sinkhorn import _Kernel, _run_stages
+
+    rng = np.random.default_rng(3)
+    turns = [rng.uniform(0, 6 * np.pi, 1500) for _ in range(2)]
+    x = np.column_stack([np.cos(turns[0]), np.sin(turns[0]), turns[0] / 6])
+    y = np.column_stack([1.1 * np.cos(turns[1]), 1.1 * np.sin(turns[1]), turns[1] / 5.5])
+    a = b = np.full(1500, 1 / 1500)
+    support = knn_support(x, y, k=15)
+    epsilon = 0.02 * float(np.median(support.costs))
+    zeros = np.zeros(1500)
+    with _Kernel.on_support(support, 1) as kernel:
+        whole = _run_stages(kernel, a, b, zeros, zeros, [epsilon], 1e-3, 50000, True)
+        # stopped after 150 iterations, before ω is estimated (at 200), then on to 1e-3
+        first = _run_stages(kernel, a, b, zeros, zeros, [epsilon], 1e-3, 150, True)
+        assert first.stages[-1]["relaxation"] == 1.0 and 0 < len(first.checks[0]) < 20
+        rest = _run_stages(
+            kernel, a, b, first.f, first.g, [epsilon], 1e-3, 50000, True, 1.0, first.checks
+        )
+    assert rest.error <= 1e-3
+    assert abs(first.iterations + rest.iterations - whole.iterations) <= 0.01 * whole.iterations
+
+
 def _relaxed_rate(plain_rate, omega):
     """The slowest eigenvalue of the over-relaxed iteration by Young's relation (real branch)."""
     # (λ + ω − 1)² = λ ω² θ with s = √λ: s² − ω √θ s + (ω − 1) = 0, the larger root

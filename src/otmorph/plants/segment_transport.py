@@ -39,6 +39,7 @@ from otmorph.arrays import product_without_blas
 from otmorph.plants.interpolate import PointPairs
 from otmorph.transport import (
     GUIDES,
+    ThreadShare,
     priced_sinkhorn,
     round_plan,
     sparse_network_simplex,
@@ -145,14 +146,16 @@ def transport_matches(
     if threads < 1:
         raise ValueError(f"threads: expected ≥ 1, received {threads}")
 
-    # One problem alone (the evaluation's whole-cloud baseline) gets the threads itself.
-    inner_threads = threads if len(problems) == 1 else 1
+    # The problems running share the threads: one alone (the evaluation's whole-cloud
+    # baseline, or the last of a pair) gets them all from its next Sinkhorn run on.
+    share = ThreadShare(threads)
 
     def solve(number: int):
         started = time.perf_counter()
-        pairs, record = _solve_one(
-            points_p, points_q, problems[number], settings, number, inner_threads
-        )
+        with share.solving():
+            pairs, record = _solve_one(
+                points_p, points_q, problems[number], settings, number, share
+            )
         record["seconds"] = time.perf_counter() - started
         if on_done is not None:
             on_done(number, record)

@@ -10,6 +10,7 @@ Public API::
     guided_positions(x, y, a, b, clusters=1000)         -> (n, d) coarse-guided P
     squared_euclidean_lower_bound(x, y, a, b, g)        -> float (dual bound)
     round_plan(plan)                                    -> RoundedPairs
+    ThreadShare(total)                                  -> threads shared by concurrent solves
 
 Implementations live in private modules and are re-exported here.
 """
@@ -27,6 +28,7 @@ from otmorph.transport._sinkhorn import (
 )
 from otmorph.transport._sparse_exact import SparseExactResult, sparse_network_simplex
 from otmorph.transport._support import Support, knn_support, support_is_feasible
+from otmorph.transport._thread_share import ThreadShare
 from otmorph.transport._weights import check_weights
 
 __all__ = [
@@ -40,6 +42,7 @@ __all__ = [
     "SinkhornResult",
     "SparseExactResult",
     "Support",
+    "ThreadShare",
     "check_weights",
     "guided_positions",
     "knn_support",

@@ -38,7 +38,9 @@ So this route (multiscale Sinkhorn with Schmitzer's shielding):
    the lower bound is mostly set by ε and moves little in a polish, so where
    the plan's cost already misses ``max_gap`` against it, no polish: ε goes
    down at once, warm; else a run on to the marginal error ``tol`` (the plan
-   handed on) gives the upper bound, and where that misses ``max_gap`` the
+   handed on; it goes straight on with the last run's error checks, so ω is
+   estimated as in one run: 16 problems of 32k-169k points, 31,420 -> 30,860
+   iterations) gives the upper bound, and where that misses ``max_gap`` the
    polished potentials are certified again. Within ``max_gap`` the solve
    ends; else, settled, what is left is the entropic blur, about
    proportional to ε, and ε is halved as often as the gap seen asks for (at
@@ -72,6 +74,7 @@ from otmorph.transport._cloud_problem import cloud_problem
 from otmorph.transport._dual_bound import PRICING_TOLERANCE, certificate, relative_gap
 from otmorph.transport._sinkhorn import _epsilon_stages, _Kernel, _run_stages
 from otmorph.transport._support import Support, morton_north_west_corner, with_pairs
+from otmorph.transport._thread_share import ThreadShare, check_threads, threads_now
 
 MAX_PRICING_ROUNDS = 16
 LOCAL_NEIGHBOURS = 8  # points of the other cloud tried around each point's image
@@ -133,7 +136,7 @@ def priced_sinkhorn(
     max_gap: float = 0.02,
     max_rounds: int = MAX_PRICING_ROUNDS,
     max_iter: int = 50000,
-    threads: int = 1,
+    threads: int | ThreadShare = 1,
     guide: str = "coarse",
     coarse_clusters: int = 1000,
 ) -> PricedSinkhornResult:
@@ -169,8 +172,10 @@ def priced_sinkhorn(
         certificate then says what the support lacks).
     max_iter : int
         Sinkhorn iterations per run, at most.
-    threads : int
-        Threads for the sparse products (the result does not depend on it).
+    threads : int or ThreadShare
+        Threads for the sparse products (the result does not depend on it); a
+        share is asked before each run, so a problem that outlasts the others
+        solved beside it takes their threads.
     guide : {"coarse", "none"}
         Starting support from P moved by the coarse transport, or from P itself.
     coarse_clusters : int
@@ -185,8 +190,9 @@ def priced_sinkhorn(
         raise ValueError(f"max_gap: expected ≥ 0, received {max_gap}")
     if max_rounds < 0:
         raise ValueError(f"max_rounds: expected ≥ 0, received {max_rounds}")
-    if max_iter < 1 or threads < 1:
-        raise ValueError(f"max_iter, threads: expected ≥ 1, received {max_iter}, {threads}")
+    if max_iter < 1:
+        raise ValueError(f"max_iter: expected ≥ 1, received {max_iter}")
+    check_threads(threads)
     problem = cloud_problem(x, y, a, b, k, True, "sqeuclidean", None, guide, coarse_clusters)
     support, a, b = problem.support, problem.a, problem.b
     n, m = support.shape
@@ -268,9 +274,11 @@ def priced_sinkhorn(
                         continue
                 if epsilon > smallest:  # a later ε polishes; this one cannot reach max_gap
                     break
-            # the plan handed on, and the upper bound: polished to tol
+            # the plan handed on, and the upper bound: polished to tol, straight on from the
+            # last run where the support is its own (ω estimated as in one run)
+            checks = run.checks if plan_support is support else None
             run, values = _logged_run(
-                support, a, b, f, g, stages, tol, max_iter, threads, relaxation
+                support, a, b, f, g, stages, tol, max_iter, threads, relaxation, checks
             )
             f, g, iterations = run.f, run.g, iterations + run.iterations
             plan_support = support  # the support ``values`` lives on
@@ -450,15 +458,17 @@ class _LoggedRun:
     iterations: int
     error: float
     record: dict  # what the round log keeps of it
+    checks: tuple  # its last stage's checked errors, for a run that goes straight on
 
 
-def _logged_run(support, a, b, f, g, stages, tol, max_iter, threads, relaxation=1.0):
+def _logged_run(support, a, b, f, g, stages, tol, max_iter, threads, relaxation=1.0, checks=None):
     """Sinkhorn on ``support`` from (f, g) through ``stages`` to ``tol``; the run and its plan.
 
-    ``relaxation``: the ω of the run before at the same ε, if any.
+    ``relaxation``: the ω of the run before at the same ε, if any; ``checks``:
+    that run's, where this one goes straight on from it on the same support.
     """
-    with _Kernel.on_support(support, threads) as kernel:
-        run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter, True, relaxation)
+    with _Kernel.on_support(support, threads_now(threads)) as kernel:
+        run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter, True, relaxation, checks)
     epsilon = stages[-1]
     values = np.exp((run.f[support.rows] + run.g[support.columns] - support.costs) / epsilon)
     record = {
@@ -469,7 +479,7 @@ def _logged_run(support, a, b, f, g, stages, tol, max_iter, threads, relaxation=
         "marginal_error": run.error,
         "relaxation": float(run.stages[-1]["relaxation"]),
     }
-    return _LoggedRun(run.f, run.g, run.iterations, run.error, record), values
+    return _LoggedRun(run.f, run.g, run.iterations, run.error, record, run.checks), values
 
 
 def _local_violations(x, y, trees, f, g, support: Support, values, slack):

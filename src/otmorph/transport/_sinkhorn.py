@@ -46,6 +46,7 @@ from scipy import sparse
 from otmorph.errors import NumericalWarning
 from otmorph.transport._cloud_problem import cloud_problem
 from otmorph.transport._support import Support
+from otmorph.transport._thread_share import ThreadShare, check_threads, threads_now
 
 CHECK_EVERY = 10
 MAX_RELAXATION = 1.99
@@ -106,7 +107,7 @@ def sparse_sinkhorn(
     cost: str = "sqeuclidean",
     support: Support | None = None,
     epsilon_factor: float = 0.1,
-    threads: int = 1,
+    threads: int | ThreadShare = 1,
     warn: bool = True,
     guide: str = "coarse",
     coarse_clusters: int = 1000,
@@ -138,9 +139,9 @@ def sparse_sinkhorn(
         ``coarse_clusters`` are unused).
     epsilon_factor : float
         ε relative to the median edge cost when ``epsilon`` is not given.
-    threads : int
+    threads : int or ThreadShare
         Threads for the sparse products of supports with ≥ 1M edges (the
-        result does not depend on it).
+        result does not depend on it); a share is asked once, at the start.
     warn : bool
         Warn when not converged (callers on threads pass False and read
         ``converged`` and ``message``: warning capture is not thread-safe).
@@ -177,11 +178,10 @@ def sparse_sinkhorn(
         epsilon = epsilon_factor * float(np.median(positive)) if len(positive) else 1.0
     if not epsilon > 0:
         raise ValueError(f"epsilon: expected > 0, received {epsilon}")
-    if threads < 1:
-        raise ValueError(f"threads: expected ≥ 1, received {threads}")
+    check_threads(threads)
     f, g = np.zeros(n), np.zeros(m)
     stages = _epsilon_stages(float(costs.max()), epsilon)
-    with _Kernel.on_support(support, threads) as kernel:
+    with _Kernel.on_support(support, threads_now(threads)) as kernel:
         run = _run_stages(kernel, a, b, f, g, stages, tol, max_iter)
     f, g, iterations, stage_log = run.f, run.g, run.iterations, run.stages
     rows, columns = support.rows, support.columns
@@ -235,10 +235,11 @@ class _StagesRun:
     absorptions: int
     stages: list
     error: float
+    checks: tuple = ((), 0)  # the last stage's checked errors, and the check ω was set at
 
 
 def _run_stages(
-    kernel, a, b, f, g, stages, tol, max_iter, accelerated=False, relaxation=1.0
+    kernel, a, b, f, g, stages, tol, max_iter, accelerated=False, relaxation=1.0, checks=None
 ) -> _StagesRun:
     """Scaling iterations from potentials (f, g) through the ε ``stages``, each warm-started.
 
@@ -252,7 +253,10 @@ def _run_stages(
     (:meth:`_Kernel.rescale`, then :func:`_plain_update`). ``relaxation``:
     the ω the last stage starts from, where a run goes on from an earlier
     one's potentials at its ε (its ω holds for the slowest modes, which a few
-    added edges hardly change).
+    added edges hardly change). ``checks``: the ``checks`` of a run this one
+    goes straight on from (the same support and ε, from its potentials), so
+    ω is estimated as in one long run instead of after 200 more iterations at
+    ω = 1.
     """
     n, m = len(a), len(b)
     log_a, log_b = np.log(a), np.log(b)
@@ -265,6 +269,8 @@ def _run_stages(
         stage_tol = tol if final else max(tol, 1e-2)
         omega = relaxation if final else 1.0
         history, since = [], 0  # since: checks when ω was last set
+        if final and checks is not None:
+            history, since = list(checks[0]), checks[1]
         f, g = kernel.absorb(f, g, stage_epsilon, log_a, log_b)
         absorptions += 1
         u, v = np.ones(n), np.ones(m)
@@ -324,7 +330,7 @@ def _run_stages(
         )
         if iterations >= max_iter:
             break
-    return _StagesRun(f, g, iterations, absorptions, stage_log, error)
+    return _StagesRun(f, g, iterations, absorptions, stage_log, error, (tuple(history), since))
 
 
 class _Kernel:
