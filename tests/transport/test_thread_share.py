@@ -8,7 +8,7 @@ from otmorph.transport import _sinkhorn as sinkhorn_module
 
 
 def test_a_share_divides_its_threads_among_the_solves_running():
-    share = ThreadShare(4)
+    share = ThreadShare(np.int64(4))  # any whole number, as a config or Snakemake gives it
     assert share.now() == 4  # nothing running yet: a solve alone gets everything
     with share.solving():
         assert share.now() == 4

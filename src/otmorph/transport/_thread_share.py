@@ -30,9 +30,9 @@ class ThreadShare:
     """
 
     def __init__(self, total: int):
-        if isinstance(total, bool) or not isinstance(total, int) or total < 1:
+        if isinstance(total, bool) or not isinstance(total, Integral) or total < 1:
             raise ValueError(f"total: expected an integer ≥ 1, received {total!r}")
-        self.total = total
+        self.total = int(total)
         self._running = 0
         self._lock = threading.Lock()
 
