@@ -2,7 +2,7 @@
 
 Usage::
 
-    .venv/bin/python benchmarks/correspondence.py [--only NAME] [--skip-tomato]
+    .venv/bin/python benchmarks/correspondence.py [--only NAME] [--skip-tomato] [--fresh]
 
 For every case a scan between two others is held out and reconstructed at its
 time from its neighbours, and compared with the truth (the generator's
@@ -27,6 +27,12 @@ of points whose segment's most common organ is their own) and its segment and
 organ counts.
 
 Writes ``benchmarks/output/correspondence.md`` (the table) and ``.json``.
+
+``--fresh`` runs instead the same generators on seeds the suite was never
+developed on (the held-out figures a plant nobody tuned to gets): 12 ci
+plants (seeds 11–22, scans at days 0 / 1.5 / 3, the even seeds losing a
+leaf after the held-out day) and 3 seeds each of the rosette, drooping and
+touching plants; writes ``correspondence_fresh.md`` / ``.json``.
 Cases are built here, apart from the test fixtures: the organ plants of
 :mod:`otmorph.synthetic.organs` (rosette, drooping, touching, parts with one
 new part), the ci sequences of the default config, and tomato4d days 1 and 3
@@ -291,6 +297,33 @@ def tomato_cases() -> list[Case]:
     return cases
 
 
+def fresh_cases() -> list[Case]:
+    """The suite's generators on seeds it was not developed on (``--fresh``)."""
+    cases = []
+    for seed in range(11, 23):
+        times = (0.0, 1.5, 3.0)
+        model = PlantModel(list(times), preset="ci", seed=seed, decay=seed % 2 == 0)
+        scans = [synthetic_scan(model, i, labels="none") for i in range(len(times))]
+        cases.append(
+            Case(
+                f"ci plant seed {seed}" + (", a leaf lost" if seed % 2 == 0 else ""),
+                [scans[0].points, scans[2].points],
+                times,
+                scans[1].true_points,
+                [scans[0].true_labels.astype(str), scans[2].true_labels.astype(str)],
+            )
+        )
+    for offset in (1, 2, 3):
+        for name, generator, base in (
+            ("rosette", _rosette, 20),
+            ("drooping", _drooping, 30),
+            ("touching", _touching, 40),
+        ):
+            seed = base + offset
+            cases.append(organ_case(f"{name} seed {seed}", generator(seed), 60, 0.02, 10 * seed))
+    return cases
+
+
 def all_cases() -> list[Case]:
     cases = [
         organ_case("rosette (wide leaves rise and turn, one bud)", _rosette(5), 60, 0.02, 50),
@@ -478,7 +511,20 @@ def table(rows) -> str:
         r["true segments"][0] < r["global OT"][0] and r["true segments"][1] < r["global OT"][1]
         for r in unnamed
     )
+    better = [
+        r["otmorph"][0] < r["global OT"][0] and r["otmorph"][1] < r["global OT"][1] for r in rows
+    ]
+    ideal_better = [
+        r["true"][0] < r["global OT"][0] and r["true"][1] < r["global OT"][1]
+        for r in rows
+        if "true" in r
+    ]
     lines.append("")
+    lines.append(
+        f"otmorph better than one global OT on both distances in {sum(better)} of "
+        f"{len(rows)} cases; the true correspondences in {sum(ideal_better)} of "
+        f"{len(ideal_better)}."
+    )
     lines.append(
         f"Given the true organs as unnamed segments, otmorph's matching beats one global OT on "
         f"both distances in {wins} of {len(unnamed)} unlabelled synthetic cases."
@@ -494,6 +540,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", help="run the cases whose name contains this")
     parser.add_argument("--skip-tomato", action="store_true")
+    parser.add_argument("--fresh", action="store_true", help="fresh seeds instead of the suite")
     parser.add_argument("--segment", action="append", default=[], help="key=value (YAML)")
     arguments = parser.parse_args()
     import yaml
@@ -501,7 +548,10 @@ def main() -> None:
     for item in arguments.segment:
         key, value = item.split("=", 1)
         SEGMENT[key] = yaml.safe_load(value)
-    cases = all_cases() + ([] if arguments.skip_tomato else tomato_cases())
+    if arguments.fresh:
+        cases = fresh_cases()
+    else:
+        cases = all_cases() + ([] if arguments.skip_tomato else tomato_cases())
     if arguments.only:
         cases = [c for c in cases if arguments.only in c.name]
     rows = []
@@ -511,8 +561,9 @@ def main() -> None:
     text = table(rows)
     print(text)
     OUTPUT.mkdir(parents=True, exist_ok=True)
-    (OUTPUT / "correspondence.md").write_text(text + "\n", encoding="utf-8")
-    (OUTPUT / "correspondence.json").write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+    stem = "correspondence_fresh" if arguments.fresh else "correspondence"
+    (OUTPUT / f"{stem}.md").write_text(text + "\n", encoding="utf-8")
+    (OUTPUT / f"{stem}.json").write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
 
 
 if __name__ == "__main__":

@@ -43,7 +43,12 @@ def test_every_point_is_used_and_pairs_stay_in_their_match(rng, solver):
         assert records[number]["pairs"] == mine.sum()
     np.testing.assert_array_equal(pairs.start, points_p[pairs.source_point])
     np.testing.assert_array_equal(pairs.end, points_q[pairs.target_point])
-    if solver != "network_simplex":
+    if solver == "network_simplex":
+        # an exact plan's own entries: each stem point of P (mass 1/200) must split
+        # between at least two of Q's (1/260 each), and a basic plan has < n + m entries
+        stem = pairs.match == 0
+        assert 2 * 200 <= stem.sum() < 200 + 260
+    else:
         assert all(record["converged"] for record in records)
     if solver == "priced_sinkhorn":
         for record in records:

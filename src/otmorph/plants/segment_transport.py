@@ -2,8 +2,10 @@
 
 Every segment match of :mod:`otmorph.plants.match` becomes an independent
 transport problem between its P points (or the duplicated points of a
-virtual growth source) and its Q points, solved on the sparse kNN support
-and rounded to point pairs by T̂ = ½ (T′ + T″). A lost segment needs no
+virtual growth source) and its Q points, solved on the sparse kNN support.
+Its point pairs are the plan's own entries where the plan is basic (an exact
+solver's, at most |P| + |Q| − 1 of them), and T̂ = ½ (T′ + T″) where it is
+entropic (:func:`otmorph.transport.plan_pairs`). A lost segment needs no
 transport: each of its points moves to its own virtual target (on the floor,
 or in place to fade). Problems run on a thread pool; results are assembled
 in match order, so the output does not depend on the thread count.
@@ -40,8 +42,8 @@ from otmorph.plants.interpolate import PointPairs
 from otmorph.transport import (
     GUIDES,
     ThreadShare,
+    plan_pairs,
     priced_sinkhorn,
-    round_plan,
     sparse_network_simplex,
     sparse_sinkhorn,
 )
@@ -122,7 +124,7 @@ def transport_matches(
     threads: int = 1,
     on_done=None,
 ) -> tuple[PointPairs, list[dict]]:
-    """Solve every match's transport and concatenate the rounded point pairs.
+    """Solve every match's transport and concatenate its point pairs (:func:`plan_pairs`).
 
     Parameters
     ----------
@@ -261,7 +263,7 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
             added_edges=result.diagnostics["added_edges"],
             warning=result.diagnostics.get("message"),
         )
-    rounded = round_plan(result.plan)
+    rounded = plan_pairs(result.plan)
     record["pairs"] = len(rounded.source)
     pairs = PointPairs(
         x[rounded.source],

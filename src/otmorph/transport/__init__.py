@@ -9,7 +9,8 @@ Public API::
     knn_support(x, y, k=15, ...) / support_is_feasible  -> Support / bool
     guided_positions(x, y, a, b, clusters=1000)         -> (n, d) coarse-guided P
     squared_euclidean_lower_bound(x, y, a, b, g)        -> float (dual bound)
-    round_plan(plan)                                    -> RoundedPairs
+    round_plan(plan)                                    -> RoundedPairs (T̂)
+    plan_pairs(plan)                                    -> RoundedPairs (a basic plan's own)
     ThreadShare(total)                                  -> threads shared by concurrent solves
 
 Implementations live in private modules and are re-exported here.
@@ -20,7 +21,7 @@ from otmorph.transport._coarse_guide import guided_positions
 from otmorph.transport._dual_bound import squared_euclidean_lower_bound
 from otmorph.transport._exact import EXACT_SOLVERS, ExactResult, solve_exact
 from otmorph.transport._priced_sinkhorn import PricedSinkhornResult, priced_sinkhorn
-from otmorph.transport._rounding import RoundedPairs, round_plan
+from otmorph.transport._rounding import RoundedPairs, plan_pairs, round_plan
 from otmorph.transport._sinkhorn import (
     SinkhornNotConvergedWarning,
     SinkhornResult,
@@ -46,6 +47,7 @@ __all__ = [
     "check_weights",
     "guided_positions",
     "knn_support",
+    "plan_pairs",
     "priced_sinkhorn",
     "round_plan",
     "solve_exact",
