@@ -38,16 +38,20 @@ def test_sparse_and_dense_agree(rng):
     dense = rng.random((30, 25)) * (rng.random((30, 25)) < 0.3)
     dense[np.arange(25), np.arange(25)] += 0.01  # every row and column non-empty
     dense[25:, 0] += 0.02
-    first, second = round_plan(dense), round_plan(sparse.csr_matrix(dense))
+    _assert_same_pairs(round_plan(dense), round_plan(sparse.csr_matrix(dense)))
+
+
+def _assert_same_pairs(first, second):
     for name in ("source", "target", "weight"):
         np.testing.assert_array_equal(getattr(first, name), getattr(second, name))
 
 
-def test_empty_rows_are_refused():
+@pytest.mark.parametrize("pairs_of", [round_plan, plan_pairs])
+def test_empty_rows_and_negative_entries_are_refused(pairs_of):
     with pytest.raises(ValueError, match="1 rows hold no mass"):
-        round_plan(np.array([[0.5, 0.5], [0.0, 0.0]]))
+        pairs_of(np.array([[0.5, 0.5], [0.0, 0.0]]))
     with pytest.raises(ValueError, match="non-negative"):
-        round_plan(np.array([[0.5, -0.5], [0.5, 0.5]]))
+        pairs_of(np.array([[0.5, -0.5], [0.5, 0.5]]))
 
 
 def test_a_basic_plan_keeps_every_entry_and_its_marginals(rng):
@@ -85,13 +89,4 @@ def test_a_split_point_keeps_every_path_that_t_hat_drops():
 
 def test_a_denser_plan_is_rounded_to_t_hat(rng):
     plan = rng.random((12, 15)) + 1e-3  # entropic: positive everywhere
-    first, second = plan_pairs(plan), round_plan(plan)
-    for name in ("source", "target", "weight"):
-        np.testing.assert_array_equal(getattr(first, name), getattr(second, name))
-
-
-def test_plan_pairs_refuses_what_round_plan_refuses():
-    with pytest.raises(ValueError, match="1 rows hold no mass"):
-        plan_pairs(np.array([[0.5, 0.5], [0.0, 0.0]]))
-    with pytest.raises(ValueError, match="non-negative"):
-        plan_pairs(np.array([[0.5, -0.5], [0.5, 0.5]]))
+    _assert_same_pairs(plan_pairs(plan), round_plan(plan))
