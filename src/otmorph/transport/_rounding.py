@@ -61,7 +61,7 @@ def plan_pairs(plan) -> RoundedPairs:
     """
     matrix = _checked_plan(plan)
     if np.count_nonzero(matrix.data > 0) > matrix.shape[0] + matrix.shape[1] - 1:
-        return round_plan(matrix)
+        return _t_hat(matrix)
     _used_rows_and_columns(matrix)
     entries = matrix.tocoo()
     positive = entries.data > 0
@@ -83,7 +83,11 @@ def round_plan(plan) -> RoundedPairs:
         When a row or a column of the plan holds no positive entry (that point
         would be dropped), naming how many and the first.
     """
-    matrix = _checked_plan(plan)
+    return _t_hat(_checked_plan(plan))
+
+
+def _t_hat(matrix: sparse.csr_matrix) -> RoundedPairs:
+    """T̂ of a plan that :func:`_checked_plan` has made."""
     rows, columns = _used_rows_and_columns(matrix)
     source = np.concatenate([np.arange(matrix.shape[0]), columns])
     target = np.concatenate([rows, np.arange(matrix.shape[1])])
