@@ -30,7 +30,7 @@ class ThreadShare:
     """
 
     def __init__(self, total: int):
-        if isinstance(total, bool) or not isinstance(total, Integral) or total < 1:
+        if not _is_count(total):
             raise ValueError(f"total: expected an integer ≥ 1, received {total!r}")
         self.total = int(total)
         self._running = 0
@@ -62,5 +62,10 @@ def check_threads(threads) -> None:
     """Raise ``ValueError`` unless ``threads`` is an integer ≥ 1 or a :class:`ThreadShare`."""
     if isinstance(threads, ThreadShare):
         return
-    if isinstance(threads, bool) or not isinstance(threads, Integral) or threads < 1:
+    if not _is_count(threads):
         raise ValueError(f"threads: expected an integer ≥ 1 or a ThreadShare, received {threads!r}")
+
+
+def _is_count(value) -> bool:
+    """A whole number ≥ 1 (numpy's too), not a bool."""
+    return not isinstance(value, bool) and isinstance(value, Integral) and value >= 1
