@@ -28,6 +28,12 @@ organ counts.
 
 Writes ``benchmarks/output/correspondence.md`` (the table) and ``.json``.
 
+``--candidates`` also runs every unlabelled case once per matching candidate
+(walk, assignment, flow; each forced alone, everything else as chosen) and
+adds a table of their figures: how often the criterion picks the candidate
+nearest the truth, and what a perfect choice among the candidates would
+reach (the criterion's headroom; about three times the run time).
+
 ``--fresh`` runs instead the same generators on seeds the suite was never
 developed on (the held-out figures a plant nobody tuned to gets): 12 ci
 plants (seeds 11–22, scans at days 0 / 1.5 / 3, the even seeds losing a
@@ -52,7 +58,7 @@ import numpy as np
 from otmorph.config import validate_config
 from otmorph.io.scans import load_scan
 from otmorph.io.segmentation import segmentation_arrays
-from otmorph.plants.correspondence import correspond_with_settings
+from otmorph.plants.correspondence import CANDIDATES, correspond_with_settings
 from otmorph.plants.evaluate import contingency_table, global_exact_pairs, nearest_distances
 from otmorph.plants.interpolate import interpolate
 from otmorph.plants.segment import segment_with_settings
@@ -351,20 +357,26 @@ def _settings(labels: str, overrides: dict | None = None) -> dict:
 
 
 def segmentwise(
-    case: Case, t: float, truth_correspondence: bool = False, true_segments: bool = False
+    case: Case,
+    t: float,
+    truth_correspondence: bool = False,
+    true_segments: bool = False,
+    candidates: tuple[str, ...] | None = None,
 ):
     """Reconstruction at local time t by the segment-wise method.
 
     ``truth_correspondence``: the true organs, matched by name; ``true_segments``:
-    the true organs, matched by otmorph's candidates (names not used).
+    the true organs, matched by otmorph's candidates (names not used);
+    ``candidates``: the matching candidates to choose from (default: the config's).
     Returns the reconstruction, the correspondence, the two segmentations and the
     skeleton they were cut on (None for labelled parts).
     """
     labels = "parts" if truth_correspondence or true_segments else case.labels
     consistent = labels != "none" and not true_segments
-    settings = _settings(
-        labels, {"match": {"consistent_labels": consistent}, "segment": dict(SEGMENT)}
-    )
+    match_overrides = {"consistent_labels": consistent}
+    if candidates is not None:
+        match_overrides["candidates"] = list(candidates)
+    settings = _settings(labels, {"match": match_overrides, "segment": dict(SEGMENT)})
     names = case.names
     if labels != "none":
         union = sorted(set(names[0]) | set(names[1]))
@@ -444,7 +456,7 @@ def measure(reconstruction, truth, scale):
     )
 
 
-def run_case(case: Case) -> dict:
+def run_case(case: Case, by_candidate: bool = False) -> dict:
     t0, t1, t2 = case.times
     t = (t1 - t0) / (t2 - t0)
     everything = np.concatenate([*case.points, case.truth])
@@ -469,7 +481,51 @@ def run_case(case: Case) -> dict:
             row["segmentation"] = [
                 segment_purity(s, n) for s, n in zip(segmentations, case.names, strict=True)
             ]
+    if by_candidate and case.labels == "none":
+        row["by candidate"] = {
+            name: measure(segmentwise(case, t, candidates=(name,))[0], case.truth, scale)
+            for name in CANDIDATES
+        }
     return row
+
+
+def candidate_table(rows) -> str:
+    """Each candidate's figures beside the criterion's choice (``--candidates``)."""
+    rows = [r for r in rows if "by candidate" in r]
+    lines = [
+        "| held-out case | chosen | " + " | ".join(CANDIDATES) + " | one global OT |",
+        "|---|---|" + "---|" * len(CANDIDATES) + "---|",
+    ]
+
+    def beats(pair, row):
+        return pair[0] < row["global OT"][0] and pair[1] < row["global OT"][1]
+
+    picked_nearest = nearest_beats = 0
+    for row in rows:
+        figures = row["by candidate"]
+        nearest = min(CANDIDATES, key=lambda name: sum(figures[name]))
+        # Two candidates may give the same matching: equal figures count as the nearest.
+        chosen = figures.get(row["chosen"])
+        picked_nearest += chosen is not None and sum(chosen) <= sum(figures[nearest])
+        nearest_beats += beats(figures[nearest], row)
+        cells = [
+            f"{figures[name][0]:.4f} / {figures[name][1]:.4f}"
+            + (" (nearest)" if name == nearest else "")
+            for name in CANDIDATES
+        ]
+        lines.append(
+            f"| {row['case']} | {row['chosen']} | " + " | ".join(cells) + " | "
+            f"{row['global OT'][0]:.4f} / {row['global OT'][1]:.4f} |"
+        )
+    chosen_beats = sum(beats(r["otmorph"], r) for r in rows)
+    lines.append("")
+    lines.append(
+        f"The criterion chose the candidate nearest the truth (by the sum of both distances) "
+        f"in {picked_nearest} of {len(rows)} cases. Better than one global OT on both "
+        f"distances: the chosen candidate in {chosen_beats}, the nearest candidate in "
+        f"{nearest_beats}."
+    )
+    return "\n".join(lines)
 
 
 def table(rows) -> str:
@@ -542,6 +598,9 @@ def main() -> None:
     parser.add_argument("--skip-tomato", action="store_true")
     parser.add_argument("--fresh", action="store_true", help="fresh seeds instead of the suite")
     parser.add_argument("--segment", action="append", default=[], help="key=value (YAML)")
+    parser.add_argument(
+        "--candidates", action="store_true", help="also each matching candidate alone"
+    )
     arguments = parser.parse_args()
     import yaml
 
@@ -556,9 +615,11 @@ def main() -> None:
         cases = [c for c in cases if arguments.only in c.name]
     rows = []
     for case in cases:
-        rows.append(run_case(case))
+        rows.append(run_case(case, arguments.candidates))
         print(json.dumps(rows[-1]), flush=True)
     text = table(rows)
+    if arguments.candidates:
+        text += "\n\n" + candidate_table(rows)
     print(text)
     OUTPUT.mkdir(parents=True, exist_ok=True)
     stem = "correspondence_fresh" if arguments.fresh else "correspondence"
