@@ -446,7 +446,8 @@ def test_evaluation_is_written_for_every_sequence(default_run):
     # where the segments are the true parts and their labels agree, transport within
     # segments beats one transport over the whole plant (thesis Fig. 4.3), here one certified
     # within 2 % of the global optimum (the default max_gap), on both distances pooled over
-    # the reconstructions; scan 1 alone loses on the second (docs/benchmarks.md, suite)
+    # the reconstructions (each wins on both, scan 1 on the second by 0.3 %; the benchmark
+    # suite runs this plant unlabelled, and there its scan 1 still loses on the second)
     sapling = json.loads((default_run / "results/plants/sapling/evaluation.json").read_text())
     assert sapling["baseline_max_gap"] == 0.02
     pooled = sapling["summary"]
