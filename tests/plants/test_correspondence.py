@@ -1,5 +1,7 @@
 """Candidate matchings chosen by the motion they imply; the failure modes of the walk alone."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -9,7 +11,11 @@ from otmorph.plants.correspondence import MatchingCost, correspond
 from otmorph.plants.evaluate import global_exact_pairs, nearest_distances
 from otmorph.plants.interpolate import interpolate
 from otmorph.plants.match import match_segments
-from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
+from otmorph.plants.segment import (
+    Segmentation,
+    hierarchy_from_labels,
+    segment_thin_structures,
+)
 from otmorph.synthetic.plants import PlantModel, synthetic_scan
 from tests.plants.organ_cases import (
     drooping_below_base,
@@ -190,6 +196,38 @@ def test_the_criterion_of_a_scan_against_itself_is_zero_and_growth_costs_more_th
     assert scorer.virtual(1, (0,))[0] > scorer.matched_cost((0,), (0,))
     masses = [scorer.mass(0, (s,)) for s in range(segmentation.count)]
     assert sum(masses) == pytest.approx(1.0, rel=0.05)  # cells of one grid, shared borders
+
+
+def test_one_matching_in_any_order_costs_the_same_to_the_last_bit():
+    # so two candidates that found the same matching tie exactly, and the earlier one wins
+    (points_p, segmentation_p), (points_q, segmentation_q) = labelled_pair(touching_then_apart(), 3)
+    scorer = MatchingCost(points_p, segmentation_p, points_q, segmentation_q)
+    matches = correspond(
+        points_p, segmentation_p, points_q, segmentation_q, walk_options=LABELLED
+    ).matches
+    assert len(matches) >= 4
+    costs = {scorer.score(order)["cost"] for order in itertools.permutations(matches)}
+    assert len(costs) == 1
+
+
+def test_both_scans_weigh_surface_in_one_unit_so_an_unchanged_part_keeps_its_mass():
+    (points, segmentation), _ = labelled_pair(drooping_below_base(), 5)
+    # Q: the same plant and a new part as large as its first segment, far off
+    new_part = points[segmentation.point_segments == 0] + np.array([0.0, 5.0, 0.0])
+    points_q = np.concatenate([points, new_part])
+    segmentation_q = Segmentation(
+        np.concatenate([segmentation.point_segments, np.full(len(new_part), segmentation.count)]),
+        np.append(segmentation.parents, segmentation.root),
+        segmentation.root,
+        segmentation.virtual_root,
+        np.append(segmentation.source_labels, -1),
+    )
+    scorer = MatchingCost(points, segmentation, points_q, segmentation_q)
+    for part in range(segmentation.count):
+        # per-scan shares would make every old part of Q smaller than itself in P
+        assert scorer.mass(1, (part,)) == scorer.mass(0, (part,)) > 0
+    assert scorer.mass(1, (segmentation.count,)) == pytest.approx(scorer.mass(0, (0,)), rel=0.05)
+    assert scorer.matched_cost((0,), (0,)) == pytest.approx(0.0, abs=1e-12)
 
 
 def test_a_pair_far_costlier_than_one_global_transport_falls_back_to_it(monkeypatch):

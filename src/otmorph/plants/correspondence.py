@@ -8,8 +8,12 @@ This module adds a matching that no hierarchy decision can wreck, and chooses
 between candidates by one measurable criterion.
 
 Criterion (least action). Each scan is a measure whose mass is surface: a
-segment's mass is its share of the scan's occupied cells on one grid shared
-by the pair (independent of point density). A candidate matching costs
+segment's mass is the number of cells it occupies on one grid shared by the
+pair (independent of point density), in units of the two scans' mean
+surface. Both scans are weighed in that one unit, not each by its own total:
+with per-scan shares an organ that keeps its size between the dates would
+seem to shrink by as much as the rest of the plant grew. A candidate
+matching costs
 
 * matched groups (S, T): ½ (a_S + b_T) · W2²(S, T), the transport the
   segment-wise plan will realise;
@@ -121,7 +125,8 @@ class Correspondence:
         return {
             "chosen": self.chosen,
             "criterion": "½(a+b)·W2² per matched group + a·(W2² to the other scan's l "
-            "nearest points + creation cost) per growth/decay (a, b: surface shares)",
+            "nearest points + creation cost) per growth/decay (a, b: surfaces in units of the "
+            "two scans' mean surface)",
             "creation_cost": self.creation_cost,
             "candidates": self.scores,
             "global_cost": self.global_cost,
@@ -308,7 +313,7 @@ class MatchingCost:
         cell = AREA_CELL_FRACTION * diagonal if diagonal > 0 else 1.0
         origin = both.min(axis=0)
         self.cells = tuple(cell_keys(points, cell, origin) for points in self.points)
-        self.total_area = tuple(len(np.unique(cells)) for cells in self.cells)
+        self.mean_area = float(np.mean([len(np.unique(cells)) for cells in self.cells]))
         self._area: dict = {}
         self.trees = tuple(cKDTree(points) for points in self.points)
         self._virtual: dict = {}
@@ -320,11 +325,11 @@ class MatchingCost:
         return np.concatenate(parts).astype(np.int64) if parts else np.zeros(0, np.int64)
 
     def mass(self, side: int, group) -> float:
-        """Surface share of a segment group in its scan."""
+        """Surface of a segment group: its occupied cells over the two scans' mean count."""
         key = (side, tuple(sorted(group)))
         if key not in self._area:
             cells = self.cells[side][self.indices(side, group)]
-            self._area[key] = len(np.unique(cells)) / max(self.total_area[side], 1)
+            self._area[key] = len(np.unique(cells)) / max(self.mean_area, 1.0)
         return self._area[key]
 
     def w2_squared(self, group_p, group_q) -> float:
@@ -377,7 +382,9 @@ class MatchingCost:
     def score(self, matches: list[SegmentMatch]) -> dict:
         """The criterion of a matching: total cost and its parts."""
         transport = growth = decay = 0.0
-        for match in matches:
+        # Summed in one order, so two candidates that found the same matching cost the
+        # same to the last bit and the tie goes to the earlier one.
+        for match in sorted(matches, key=lambda m: (m.kind, sorted(m.source), sorted(m.target))):
             if match.kind == "matched":
                 if self.indices(0, match.source).size and self.indices(1, match.target).size:
                     transport += self.matched_cost(match.source, match.target)
