@@ -489,6 +489,11 @@ def run_case(case: Case, by_candidate: bool = False) -> dict:
     return row
 
 
+def beats_global(pair, row) -> bool:
+    """Nearer the truth than the row's one global OT on both distances."""
+    return pair[0] < row["global OT"][0] and pair[1] < row["global OT"][1]
+
+
 def candidate_table(rows) -> str:
     """Each candidate's figures beside the criterion's choice (``--candidates``)."""
     rows = [r for r in rows if "by candidate" in r]
@@ -497,9 +502,6 @@ def candidate_table(rows) -> str:
         "|---|---|" + "---|" * len(CANDIDATES) + "---|",
     ]
 
-    def beats(pair, row):
-        return pair[0] < row["global OT"][0] and pair[1] < row["global OT"][1]
-
     picked_nearest = nearest_beats = 0
     for row in rows:
         figures = row["by candidate"]
@@ -507,7 +509,7 @@ def candidate_table(rows) -> str:
         # Two candidates may give the same matching: equal figures count as the nearest.
         chosen = figures.get(row["chosen"])
         picked_nearest += chosen is not None and sum(chosen) <= sum(figures[nearest])
-        nearest_beats += beats(figures[nearest], row)
+        nearest_beats += beats_global(figures[nearest], row)
         cells = [
             f"{figures[name][0]:.4f} / {figures[name][1]:.4f}"
             + (" (nearest)" if name == nearest else "")
@@ -517,7 +519,7 @@ def candidate_table(rows) -> str:
             f"| {row['case']} | {row['chosen']} | " + " | ".join(cells) + " | "
             f"{row['global OT'][0]:.4f} / {row['global OT'][1]:.4f} |"
         )
-    chosen_beats = sum(beats(r["otmorph"], r) for r in rows)
+    chosen_beats = sum(beats_global(r["otmorph"], r) for r in rows)
     lines.append("")
     lines.append(
         f"The criterion chose the candidate nearest the truth (by the sum of both distances) "
@@ -552,7 +554,7 @@ def table(rows) -> str:
         ]
 
     for row in rows:
-        better = row["otmorph"][0] < row["global OT"][0] and row["otmorph"][1] < row["global OT"][1]
+        better = beats_global(row["otmorph"], row)
         lines.append(
             f"| {row['case']} | {cell(row['otmorph'])} | {cell(row['global OT'])} | "
             f"{cell(row['hold'])} | {cell(row.get('true'))} | "
@@ -563,18 +565,9 @@ def table(rows) -> str:
     ours = np.mean([np.mean(r["otmorph"]) for r in rows if "true" in r])
     ideal = np.mean([np.mean(r["true"]) for r in rows if "true" in r])
     unnamed = [r for r in rows if "true segments" in r]
-    wins = sum(
-        r["true segments"][0] < r["global OT"][0] and r["true segments"][1] < r["global OT"][1]
-        for r in unnamed
-    )
-    better = [
-        r["otmorph"][0] < r["global OT"][0] and r["otmorph"][1] < r["global OT"][1] for r in rows
-    ]
-    ideal_better = [
-        r["true"][0] < r["global OT"][0] and r["true"][1] < r["global OT"][1]
-        for r in rows
-        if "true" in r
-    ]
+    wins = sum(beats_global(r["true segments"], r) for r in unnamed)
+    better = [beats_global(r["otmorph"], r) for r in rows]
+    ideal_better = [beats_global(r["true"], r) for r in rows if "true" in r]
     lines.append("")
     lines.append(
         f"otmorph better than one global OT on both distances in {sum(better)} of "
