@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from otmorph.plants.match import match_segments
+from otmorph.plants.match import SegmentMatch, match_segments
 from otmorph.plants.segment import hierarchy_from_labels, segment_thin_structures
-from otmorph.plants.virtual import decay_target, growth_source
+from otmorph.plants.virtual import decay_target, growth_source, virtual_segments
 from otmorph.synthetic.plants import PlantModel, synthetic_scan
 from tests.plants.wide_leaves import Leaf, seedling, two_wide_leaves
 
@@ -116,12 +116,45 @@ def test_growth_source_takes_the_nearest_anchor_points(rng):
 
 def test_decay_falls_to_the_floor_or_stays(rng):
     lost = rng.normal(size=(20, 3)) + 10.0
-    fallen = decay_target(lost, floor=-2.0, up_axis="y")
+    fallen = decay_target(lost, floor=-2.0, up_axis="y", mode="fall")
     assert (fallen[:, 1] == -2.0).all()
     np.testing.assert_array_equal(fallen[:, [0, 2]], lost[:, [0, 2]])
     np.testing.assert_array_equal(decay_target(lost, -2.0, mode="fade"), lost)
     with pytest.raises(ValueError, match="mode"):
         decay_target(lost, 0.0, mode="vanish")
+
+
+def test_a_lost_leaf_moves_with_the_branch_it_hung_from(rng):
+    # P: a stem and a branch with a leaf at its tip; Q: the stem, the branch risen
+    # by 3 and the leaf lost. The leaf's end must follow the branch tip, not stay
+    # where it was on P's date (it did before the carry: 3 below the tip).
+    stem = np.column_stack([np.zeros(150), np.zeros(150), np.linspace(0, 10, 150)])
+    branch = np.column_stack([np.linspace(0, 5, 100), np.zeros(100), np.full(100, 6.0)])
+    leaf = np.column_stack([rng.uniform(5.5, 7.0, 60), rng.uniform(-1, 1, 60), np.full(60, 6.0)])
+    points_p = np.concatenate([stem, branch, leaf]) + rng.normal(0, 0.01, (310, 3))
+    points_q = np.concatenate([stem, branch + np.array([0.0, 0.0, 3.0])]) + rng.normal(
+        0, 0.01, (250, 3)
+    )
+    segmentation_p = hierarchy_from_labels(points_p, np.repeat([0, 1, 2], [150, 100, 60]))
+    segmentation_q = hierarchy_from_labels(points_q, np.repeat([0, 1], [150, 100]))
+    matches = [
+        SegmentMatch("matched", (0,), (0,), 0.0),
+        SegmentMatch("matched", (1,), (1,), 3.0),
+        SegmentMatch("decay", (2,), (), None, (1,)),
+    ]
+    lost = points_p[250:]
+    for mode in ("fade", "fall"):
+        virtual = virtual_segments(
+            points_p, segmentation_p, points_q, segmentation_q, matches, 20, decay=mode
+        )
+        np.testing.assert_array_equal(virtual["decay_002_source"], np.arange(250, 310))
+        end = virtual["decay_002_target"]
+        # the branch moved by (0, 0, 3): its 20 points nearest the leaf, by its Gaussian map
+        np.testing.assert_allclose(end[:, :2], lost[:, :2], atol=0.05)
+        if mode == "fade":
+            np.testing.assert_allclose(end[:, 2], lost[:, 2] + 3.0, atol=0.05)
+        else:
+            assert (end[:, 2] == points_q[:, 2].min()).all()
 
 
 LEVEL_SETS = {"voxel_fraction": 0.02, "min_segment_fraction": 0.01, "skeleton": "level_sets"}

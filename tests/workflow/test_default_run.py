@@ -295,7 +295,13 @@ def test_budding_gives_growth_and_the_lost_leaf_a_decay_segment(default_run):
     floor = read_npz(default_run / "results/plants/shedding/segment/scan_003.npz")["points"][
         :, 2
     ].min()
-    assert (virtual[target][:, 2] == floor).all()
+    lost = read_npz(default_run / "results/plants/shedding/segment/scan_002.npz")["points"][
+        virtual[target.replace("_target", "_source")]
+    ]
+    # decay: fade, the default: the leaf keeps its shape, carried by its branch's motion
+    motion = virtual[target] - lost
+    np.testing.assert_allclose(motion, np.broadcast_to(motion[0], motion.shape), atol=1e-9)
+    assert (virtual[target][:, 2] > floor).all()
 
 
 def test_the_skeleton_is_chosen_per_sequence_and_its_segments_are_cut_on_it(default_run):

@@ -205,10 +205,10 @@ properties:
               minimum: 1
               default: 30
             decay:
-              description: A lost segment falls to the floor, or fades in place.
+              description: A lost segment moves with the place it hung from and fades out there (its opacity 1 − t), or falls to the floor (the thesis' animation).
               type: string
               enum: [fall, fade]
-              default: fall
+              default: fade
             rescue_factor:
               description: Unlabelled scans; pair left-over decay and growth segments whose Wasserstein distance is at most this many times the median of the hierarchy walk's matches (0 = off).
               type: number
