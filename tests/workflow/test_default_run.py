@@ -304,6 +304,34 @@ def test_budding_gives_growth_and_the_lost_leaf_a_decay_segment(default_run):
     assert (virtual[target][:, 2] > floor).all()
 
 
+def test_the_lost_leaf_fades_out_in_the_usd_over_its_interval(default_run):
+    from pxr import Usd, UsdGeom
+
+    virtual = read_npz(default_run / "results/plants/shedding/match/002_003.npz")
+    (source,) = [name for name in virtual if name.startswith("decay_") and name.endswith("_source")]
+    lost = len(virtual[source])
+    stage = Usd.Stage.Open(str(default_run / "results/plants/shedding/animation.usdc"))
+    scans = stage.GetRootLayer().customLayerData["otmorph"]["scans"]
+    (points,) = [prim for prim in stage.Traverse() if prim.IsA(UsdGeom.Points)]
+    opacity = UsdGeom.PrimvarsAPI(points).GetPrimvar("displayOpacity")
+    codes = [
+        code
+        for code in opacity.GetAttr().GetTimeSamples()
+        if scans["002"]["timeCode"] <= code < scans["003"]["timeCode"]
+    ]
+    shown = []
+    for code in codes:
+        values = np.asarray(opacity.Get(code))
+        fading = values[values < 1.0]
+        if code == scans["002"]["timeCode"]:
+            assert len(fading) == 0  # the scan itself, whole
+            continue
+        # every point of the lost leaf, and nothing else, at one opacity 1 − t
+        assert len(fading) == lost and np.ptp(fading) == 0.0
+        shown.append(float(fading[0]))
+    assert len(shown) >= 2 and np.all(np.diff(shown) < 0) and 0.0 <= shown[-1] < shown[0] < 1.0
+
+
 def test_the_skeleton_is_chosen_per_sequence_and_its_segments_are_cut_on_it(default_run):
     for sequence in ("sapling", "shedding"):  # labelled: the segments are the labels
         choice = read_json(default_run / f"results/plants/{sequence}/segment/skeleton.json")
