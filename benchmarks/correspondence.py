@@ -41,7 +41,8 @@ leaf after the held-out day) and 3 seeds each of the rosette, drooping and
 touching plants; writes ``correspondence_fresh.md`` / ``.json``.
 Cases are built here, apart from the test fixtures: the organ plants of
 :mod:`otmorph.synthetic.organs` (rosette, drooping, touching, parts with one
-new part), the ci sequences of the default config, and tomato4d days 1 and 3
+new part), the ci sequences of the default config (and its shedding plant
+held out after its leaf is lost), and tomato4d days 1 and 3
 where ``../shared/data/tomato4d`` is present.
 """
 
@@ -283,6 +284,29 @@ def ci_cases() -> list[Case]:
     return cases
 
 
+def after_a_loss_case() -> Case:
+    """The default config's shedding plant held out after its leaf is lost (not a scan time).
+
+    Its leaf falls at 2.5, halfway between scans 2 and 3; the truth is the
+    generator's surface at 2.6, rebuilt from scans 1 and 3: a lost part that
+    should no longer be there (the shedding scan 2 row holds it still there).
+    """
+    config = validate_config(_default_config_plants())
+    spec = config["synthetic"]["plants"]["shedding"]
+    times = [s["time"] for s in config["plants"]["shedding"]["scans"]]
+    model = PlantModel(times, preset=spec["preset"], seed=spec["seed"], decay=spec["decay"])
+    scans = [synthetic_scan(model, i, labels="none") for i in (1, 3)]
+    held = 2.6
+    truth, _ = model.surface_samples(held, len(scans[1].true_points), rng=spec["seed"])
+    return Case(
+        f"ci shedding at {held}, after the leaf's loss (scans 1, 3)",
+        [scans[0].points, scans[1].points],
+        (times[1], held, times[3]),
+        truth,
+        [scans[0].true_labels.astype(str), scans[1].true_labels.astype(str)],
+    )
+
+
 def _default_config_plants() -> dict:
     import yaml
 
@@ -337,7 +361,7 @@ def all_cases() -> list[Case]:
         organ_case("touching leaves", _touching(7), 60, 0.02, 70),
         organ_case("parts, consistent names, one new part", _parts(8), 60, 0.02, 80, "parts"),
     ]
-    return cases + ci_cases()
+    return cases + ci_cases() + [after_a_loss_case()]
 
 
 # --------------------------------------------------------------------- methods
