@@ -263,9 +263,8 @@ def ci_cases() -> list[Case]:
     """The default config's synthetic sequences (the generator of the ci run), interior scans."""
     config = validate_config(_default_config_plants())
     cases = []
-    for sequence, spec in config["synthetic"]["plants"].items():
-        times = [s["time"] for s in config["plants"][sequence]["scans"]]
-        model = PlantModel(times, preset=spec["preset"], seed=spec["seed"], decay=spec["decay"])
+    for sequence in config["synthetic"]["plants"]:
+        model, times = _ci_model(config, sequence)
         scans = [synthetic_scan(model, i, labels="none") for i in range(len(times))]
         for held in range(1, len(times) - 1):
             truth = scans[held].true_points
@@ -291,13 +290,10 @@ def after_a_loss_case() -> Case:
     generator's surface at 2.6, rebuilt from scans 1 and 3: a lost part that
     should no longer be there (the shedding scan 2 row holds it still there).
     """
-    config = validate_config(_default_config_plants())
-    spec = config["synthetic"]["plants"]["shedding"]
-    times = [s["time"] for s in config["plants"]["shedding"]["scans"]]
-    model = PlantModel(times, preset=spec["preset"], seed=spec["seed"], decay=spec["decay"])
+    model, times = _ci_model(validate_config(_default_config_plants()), "shedding")
     scans = [synthetic_scan(model, i, labels="none") for i in (1, 3)]
     held = 2.6
-    truth, _ = model.surface_samples(held, len(scans[1].true_points), rng=spec["seed"])
+    truth, _ = model.surface_samples(held, len(scans[1].true_points), rng=model.seed)
     return Case(
         f"ci shedding at {held}, after the leaf's loss (scans 1, 3)",
         [scans[0].points, scans[1].points],
@@ -305,6 +301,14 @@ def after_a_loss_case() -> Case:
         truth,
         [scans[0].true_labels.astype(str), scans[1].true_labels.astype(str)],
     )
+
+
+def _ci_model(config: dict, sequence: str) -> tuple[PlantModel, list[float]]:
+    """The generator model of one default-config synthetic sequence, and its scan times."""
+    spec = config["synthetic"]["plants"][sequence]
+    times = [s["time"] for s in config["plants"][sequence]["scans"]]
+    model = PlantModel(times, preset=spec["preset"], seed=spec["seed"], decay=spec["decay"])
+    return model, times
 
 
 def _default_config_plants() -> dict:

@@ -127,8 +127,8 @@ def decay_carry(
     candidates = np.flatnonzero(owner >= 0)
     if len(candidates) == 0:
         return np.zeros(3)
-    distances, _ = cKDTree(points_p[lost_indices]).query(points_p[candidates])
-    nearest = candidates[np.lexsort((candidates, distances))[: min(count, len(candidates))]]
+    # the same choice as a growth source's: nearest first, ties by index
+    nearest = growth_source(points_p, candidates, points_p[lost_indices], count)
     displacement = np.zeros(3)
     for number in np.unique(owner[nearest]):
         match = matches[number]
