@@ -20,6 +20,7 @@ REQUIRED = (
     "pyrender",
     "openimageio",
     "pytest",
+    "pytest-xdist",
     "ruff",
     "snakefmt",
 )
