@@ -6,8 +6,6 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.otmorph-installed
 CORES ?= 2
-# pytest workers (pytest-xdist): one per core, at most 4; TEST_WORKERS=0 runs in one process.
-TEST_WORKERS ?= auto
 
 .PHONY: run test setup system-libraries browser lint goldens benchmark correspondence registration clean
 
@@ -16,8 +14,7 @@ run: setup
 
 # The viewer pages' tests need a browser: required here, so that none of them is skipped.
 test: setup browser lint
-	OTMORPH_BROWSER_TESTS=required $(BIN)/python -m pytest \
-		--numprocesses $(TEST_WORKERS) --maxprocesses 4 --dist loadfile
+	OTMORPH_BROWSER_TESTS=required $(BIN)/python -m pytest
 
 setup: system-libraries $(STAMP)
 

@@ -22,7 +22,6 @@ dependencies:
       - dash==4.5.2
       - docutils==0.22.4
       - dpath==2.2.0
-      - execnet==2.1.2
       - executing==2.3.0
       - fastjsonschema==2.22.3
       - Flask==3.1.3
@@ -87,7 +86,6 @@ dependencies:
       - pyquaternion==0.9.9
       - pyrender==0.1.45
       - pytest==9.2.0
-      - pytest-xdist==3.8.0
       - python-dateutil==4.0.0
       - pytokens==0.4.1
       - PyYAML==6.0.4

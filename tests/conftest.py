@@ -16,28 +16,16 @@ from tests.goldens import ROOT, run_snakemake
 
 TOMATO = ROOT.parent / "shared" / "data" / "tomato4d"
 
-__all__ = ["ROOT", "TOMATO", "run_snakemake"]
+__all__ = ["GOLDEN_REPORTS", "ROOT", "TOMATO", "run_snakemake"]
 
 # Golden mismatches, printed again at the very end of the run, where a CI log's tail has them.
-# A test records its report as a user property ("golden_report", text): pytest-xdist
-# carries those from a worker to the process that prints the summary.
 GOLDEN_REPORTS: list[str] = []
 
 
-def pytest_runtest_logreport(report) -> None:
-    GOLDEN_REPORTS.extend(text for name, text in report.user_properties if name == "golden_report")
-
-
 def pytest_terminal_summary(terminalreporter) -> None:
-    for report in dict.fromkeys(GOLDEN_REPORTS):
+    for report in GOLDEN_REPORTS:
         terminalreporter.write_sep("=", "golden checksums that differ")
         terminalreporter.write_line(report)
-
-
-def pytest_collection_modifyitems(items) -> None:
-    """The workflow tests first: under ``pytest --dist loadfile`` (``make test``) they are
-    the longest files, and a long file started last would run alone at the end."""
-    items.sort(key=lambda item: item.get_closest_marker("workflow") is None)
 
 
 @pytest.fixture

@@ -20,7 +20,6 @@ REQUIRED = (
     "pyrender",
     "openimageio",
     "pytest",
-    "pytest-xdist",
     "ruff",
     "snakefmt",
 )

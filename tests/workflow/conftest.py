@@ -1,8 +1,6 @@
 """The default run, shared by every workflow test module that reads its results."""
 
-import fcntl
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -37,26 +35,8 @@ INTERRUPTIONS = {"paint statistics": _paint_statistics_running, "transport": _tr
 @pytest.fixture(scope="session")
 def default_run(tmp_path_factory):
     """The default run, killed with SIGKILL in the paint statistics and in the transport
-    stage and each time run again: the tests below check that it is the golden run.
-
-    Built once per test session: under pytest-xdist (``make test``) the workers share
-    the session's temporary folder, and the first that needs the run builds it there
-    while the others wait on a lock.
-    """
-    if os.environ.get("PYTEST_XDIST_WORKER") is None:
-        return _build_default_run(tmp_path_factory.mktemp("default_run"))
-    shared = tmp_path_factory.getbasetemp().parent
-    directory = shared / "default_run"
-    with open(shared / "default_run.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        if not directory.joinpath(".killed").exists():
-            shutil.rmtree(directory, ignore_errors=True)  # a build that failed
-            directory.mkdir()
-            _build_default_run(directory)
-    return directory
-
-
-def _build_default_run(directory):
+    stage and each time run again: the tests below check that it is the golden run."""
+    directory = tmp_path_factory.mktemp("default_run")
     command = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile"),
                "--cores", "2", "--configfile", str(ROOT / "config.yaml"), "--quiet"]  # fmt: skip
     killed = []
@@ -75,6 +55,5 @@ def _build_default_run(directory):
         # what a user does after a kill: the lock it left goes first
         subprocess.run([*command, "--unlock"], cwd=directory, capture_output=True, check=True)
     run_default_workflow(directory)
-    # written last: its presence says the run is complete
     directory.joinpath(".killed").write_text(",".join(killed))
     return directory

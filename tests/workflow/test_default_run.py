@@ -8,7 +8,7 @@ import pytest
 from otmorph.io.artifacts import read_json, read_npz
 from otmorph.io.ply import read_ply_vertices
 from otmorph.plants.segment import SKELETONS
-from tests.conftest import ROOT, run_snakemake
+from tests.conftest import GOLDEN_REPORTS, ROOT, run_snakemake
 from tests.goldens import artifact_checksums, mismatch_report, read_goldens
 from tests.workflow.conftest import INTERRUPTIONS
 
@@ -19,13 +19,13 @@ def test_the_default_run_was_killed_in_both_stages_and_rerun(default_run):
     assert default_run.joinpath(".killed").read_text().split(",") == list(INTERRUPTIONS)
 
 
-def test_every_artifact_matches_its_golden_checksum(default_run, record_property):
+def test_every_artifact_matches_its_golden_checksum(default_run):
     goldens = read_goldens()
     checksums = artifact_checksums(default_run)
     assert sorted(checksums) == sorted(goldens), "artifact set changed; run `make goldens`"
     report = mismatch_report(goldens, checksums)
     if report:
-        record_property("golden_report", report)  # repeated at the end of the session's output
+        GOLDEN_REPORTS.append(report)  # repeated at the end of the session's output
     assert not report, f"regenerate on purpose with `make goldens`; {report}"
 
 
