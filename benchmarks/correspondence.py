@@ -3,6 +3,7 @@
 Usage::
 
     .venv/bin/python benchmarks/correspondence.py [--only NAME] [--skip-tomato] [--fresh]
+        [--second-fresh]
 
 For every case a scan between two others is held out and reconstructed at its
 time from its neighbours, and compared with the truth (the generator's
@@ -39,6 +40,9 @@ developed on (the held-out figures a plant nobody tuned to gets): 12 ci
 plants (seeds 11–22, scans at days 0 / 1.5 / 3, the even seeds losing a
 leaf after the held-out day) and 3 seeds each of the rosette, drooping and
 touching plants; writes ``correspondence_fresh.md`` / ``.json``.
+``--second-fresh`` runs a second such set, never used for any choice (ci
+seeds 51–62, rosette 24–26, drooping 34–36, touching 44–46; writes
+``correspondence_second_fresh.md`` / ``.json``).
 Cases are built here, apart from the test fixtures: the organ plants of
 :mod:`otmorph.synthetic.organs` (rosette, drooping, touching, parts with one
 new part), the ci sequences of the default config (and its shedding plant
@@ -331,10 +335,13 @@ def tomato_cases() -> list[Case]:
     return cases
 
 
-def fresh_cases() -> list[Case]:
-    """The suite's generators on seeds it was not developed on (``--fresh``)."""
+def fresh_cases(ci_seeds=range(11, 23), organ_offsets=(1, 2, 3)) -> list[Case]:
+    """The suite's generators on seeds it was not developed on (``--fresh``).
+
+    ``second_fresh_cases`` holds a second such set, never used for a choice.
+    """
     cases = []
-    for seed in range(11, 23):
+    for seed in ci_seeds:
         times = (0.0, 1.5, 3.0)
         model = PlantModel(list(times), preset="ci", seed=seed, decay=seed % 2 == 0)
         scans = [synthetic_scan(model, i, labels="none") for i in range(len(times))]
@@ -347,7 +354,7 @@ def fresh_cases() -> list[Case]:
                 [scans[0].true_labels.astype(str), scans[2].true_labels.astype(str)],
             )
         )
-    for offset in (1, 2, 3):
+    for offset in organ_offsets:
         for name, generator, base in (
             ("rosette", _rosette, 20),
             ("drooping", _drooping, 30),
@@ -356,6 +363,11 @@ def fresh_cases() -> list[Case]:
             seed = base + offset
             cases.append(organ_case(f"{name} seed {seed}", generator(seed), 60, 0.02, 10 * seed))
     return cases
+
+
+def second_fresh_cases() -> list[Case]:
+    """A second fresh set (``--second-fresh``): ci seeds 51-62, organ plants 24-26, 34-36, 44-46."""
+    return fresh_cases(range(51, 63), (4, 5, 6))
 
 
 def all_cases() -> list[Case]:
@@ -618,6 +630,7 @@ def main() -> None:
     parser.add_argument("--only", help="run the cases whose name contains this")
     parser.add_argument("--skip-tomato", action="store_true")
     parser.add_argument("--fresh", action="store_true", help="fresh seeds instead of the suite")
+    parser.add_argument("--second-fresh", action="store_true", help="the second set of fresh seeds")
     parser.add_argument("--segment", action="append", default=[], help="key=value (YAML)")
     parser.add_argument(
         "--candidates", action="store_true", help="also each matching candidate alone"
@@ -628,7 +641,9 @@ def main() -> None:
     for item in arguments.segment:
         key, value = item.split("=", 1)
         SEGMENT[key] = yaml.safe_load(value)
-    if arguments.fresh:
+    if arguments.second_fresh:
+        cases = second_fresh_cases()
+    elif arguments.fresh:
         cases = fresh_cases()
     else:
         cases = all_cases() + ([] if arguments.skip_tomato else tomato_cases())
@@ -643,7 +658,9 @@ def main() -> None:
         text += "\n\n" + candidate_table(rows)
     print(text)
     OUTPUT.mkdir(parents=True, exist_ok=True)
-    stem = "correspondence_fresh" if arguments.fresh else "correspondence"
+    stem = "correspondence"
+    if arguments.fresh or arguments.second_fresh:
+        stem += "_second_fresh" if arguments.second_fresh else "_fresh"
     (OUTPUT / f"{stem}.md").write_text(text + "\n", encoding="utf-8")
     (OUTPUT / f"{stem}.json").write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
 
