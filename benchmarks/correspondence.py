@@ -402,12 +402,14 @@ def segmentwise(
     truth_correspondence: bool = False,
     true_segments: bool = False,
     candidates: tuple[str, ...] | None = None,
+    pairs_out: list | None = None,
 ):
     """Reconstruction at local time t by the segment-wise method.
 
     ``truth_correspondence``: the true organs, matched by name; ``true_segments``:
     the true organs, matched by otmorph's candidates (names not used);
     ``candidates``: the matching candidates to choose from (default: the config's).
+    ``pairs_out``: a list the transport's point pairs are appended to.
     Returns the reconstruction, the correspondence, the two segmentations and the
     skeleton they were cut on (None for labelled parts).
     """
@@ -472,6 +474,8 @@ def segmentwise(
         TransportSettings(**settings["transport"]),
         threads=2,
     )
+    if pairs_out is not None:
+        pairs_out.append(pairs)
     return interpolate(pairs, t), result, segmentations, skeleton if labels == "none" else None
 
 

@@ -19,8 +19,10 @@ transport's mean squared displacement). Factor ∞ (1e6 here) is the
 segment-wise transport on these masses; growth and decay groups are then
 fed by (or feed) the cheapest crossing, where the workflow grows them from
 their l anchor points and fades lost parts. Reconstruction at the held-out
-time and distances as in ``correspondence.py``. Writes
-``benchmarks/output/crossing_price.md``.
+time and distances as in ``correspondence.py``. ``--workflow-growth``:
+growth and decay as the workflow does them (their own pairs: grown from the
+l anchor points, lost parts carried and faded), the crossing transport over
+the matched groups only. Writes ``benchmarks/output/crossing_price.md``.
 """
 
 from __future__ import annotations
@@ -79,12 +81,31 @@ def crossing_pairs(points_p, points_q, groups_p, groups_q, price, seed=0) -> Poi
     return PointPairs(x[rows], y[columns], zeros, zeros, zeros, np.zeros(len(rows), bool))
 
 
+def crossing_reconstruction(case, t, groups, result, factor, workflow_pairs, workflow_growth):
+    """The points at time t of the crossing transport (and of the workflow's growth and decay)."""
+    price = factor * result.creation_cost
+    if not workflow_growth:
+        return interpolate(crossing_pairs(*case.points, *groups, price), t)
+    matched = [n for n, m in enumerate(result.matches) if m.kind == "matched"]
+    inside = [np.isin(g, matched) for g in groups]
+    pairs = crossing_pairs(
+        case.points[0][inside[0]],
+        case.points[1][inside[1]],
+        groups[0][inside[0]],
+        groups[1][inside[1]],
+        price,
+    )
+    others = ~np.isin(workflow_pairs.match, matched)
+    return np.concatenate([interpolate(pairs, t), interpolate(workflow_pairs, t)[others]])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fresh", action="store_true")
     parser.add_argument("--second-fresh", action="store_true")
     parser.add_argument("--tomato", action="store_true")
     parser.add_argument("--only", default="")
+    parser.add_argument("--workflow-growth", action="store_true")
     arguments = parser.parse_args()
     if arguments.fresh:
         cases = fresh_cases()
@@ -104,12 +125,18 @@ def main() -> None:
         t0, t1, t2 = case.times
         t = (t1 - t0) / (t2 - t0)
         scale = 1.0 / float(np.max(np.ptp(np.concatenate([*case.points, case.truth]), axis=0)))
-        reconstruction, result, segmentations, _ = segmentwise(case, t)
+        workflow_pairs = []
+        reconstruction, result, segmentations, _ = segmentwise(case, t, pairs_out=workflow_pairs)
         found = {"otmorph": measure(reconstruction, case.truth, scale)}
         groups = [point_groups(segmentations[i], result.matches, i) for i in (0, 1)]
         for factor in FACTORS:
-            pairs = crossing_pairs(*case.points, *groups, factor * result.creation_cost)
-            found[f"μ = {factor:g} λ"] = measure(interpolate(pairs, t), case.truth, scale)
+            found[f"μ = {factor:g} λ"] = measure(
+                crossing_reconstruction(
+                    case, t, groups, result, factor, workflow_pairs[0], arguments.workflow_growth
+                ),
+                case.truth,
+                scale,
+            )
         baseline = measure(global_ot(case, t), case.truth, scale)
         counted += 1
         for name, pair in found.items():
