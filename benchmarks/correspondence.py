@@ -645,10 +645,11 @@ def main() -> None:
     for item in arguments.segment:
         key, value = item.split("=", 1)
         SEGMENT[key] = yaml.safe_load(value)
+    stem = "correspondence"
     if arguments.second_fresh:
-        cases = second_fresh_cases()
+        cases, stem = second_fresh_cases(), "correspondence_second_fresh"
     elif arguments.fresh:
-        cases = fresh_cases()
+        cases, stem = fresh_cases(), "correspondence_fresh"
     else:
         cases = all_cases() + ([] if arguments.skip_tomato else tomato_cases())
     if arguments.only:
@@ -662,9 +663,6 @@ def main() -> None:
         text += "\n\n" + candidate_table(rows)
     print(text)
     OUTPUT.mkdir(parents=True, exist_ok=True)
-    stem = "correspondence"
-    if arguments.fresh or arguments.second_fresh:
-        stem += "_second_fresh" if arguments.second_fresh else "_fresh"
     (OUTPUT / f"{stem}.md").write_text(text + "\n", encoding="utf-8")
     (OUTPUT / f"{stem}.json").write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
 
