@@ -88,6 +88,18 @@ def test_morton_order_is_a_permutation_that_keeps_near_points_near(rng):
     assert np.median(steps) < 0.5 * np.median(shuffled)
 
 
+@pytest.mark.parametrize("dimensions", [3, 8, 40])
+def test_morton_order_sorts_by_every_axis_whatever_the_dimension(rng, dimensions):
+    """The 64-bit code shared between the axes (16 bits each up to 4): no axis shifted out."""
+    for axis in (0, min(dimensions - 1, 63)):
+        points = np.zeros((50, dimensions))
+        points[:, axis] = rng.permutation(50)
+        order = morton_order(points, points.min(axis=0), points.max(axis=0))
+        bits = min(16, 64 // dimensions)  # 50 values need 6 bits to be sorted in full
+        cells = np.floor(np.arange(50) / 49 * (2**bits - 1)).astype(int)
+        np.testing.assert_array_equal(np.floor(points[order, axis] / 49 * (2**bits - 1)), cells)
+
+
 def test_pairs_join_the_support_once_in_order_and_old_edges_keep_their_costs(rng):
     x, y = rng.normal(size=(30, 3)), rng.normal(size=(40, 3))
     support = knn_support(x, y, k=3, make_feasible=False)

@@ -111,16 +111,22 @@ def knn_support(
 
 
 def morton_order(points: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-    """Indices sorting ``points`` along the Z-order curve of the box [low, high] (16 bits/axis)."""
-    span = np.where(high > low, high - low, 1.0)
+    """Indices sorting ``points`` along the Z-order curve of the box [low, high].
+
+    16 bits an axis up to 4 axes; beyond, the 64-bit code's bits shared evenly
+    (at least one an axis, the first 64 axes).
+    """
+    axes = min(points.shape[1], 64)
+    bits = max(1, min(_MORTON_BITS, 64 // axes))
+    span = np.where(high > low, high - low, 1.0)[:axes]
     cells = np.clip(
-        ((points - low) / span * (2**_MORTON_BITS - 1)).astype(np.uint64), 0, 2**_MORTON_BITS - 1
+        ((points[:, :axes] - low[:axes]) / span * (2**bits - 1)).astype(np.uint64), 0, 2**bits - 1
     )
     code = np.zeros(len(points), dtype=np.uint64)
-    for bit in range(_MORTON_BITS):
-        for axis in range(points.shape[1]):
+    for bit in range(bits):
+        for axis in range(axes):
             code |= ((cells[:, axis] >> np.uint64(bit)) & np.uint64(1)) << np.uint64(
-                bit * points.shape[1] + axis
+                bit * axes + axis
             )
     return np.argsort(code, kind="stable")
 
