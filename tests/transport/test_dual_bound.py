@@ -6,7 +6,7 @@ import pytest
 from scipy.spatial.distance import cdist
 
 from otmorph.transport import squared_euclidean_lower_bound
-from otmorph.transport._dual_bound import _lifted_neighbours, c_transform
+from otmorph.transport._dual_bound import _lifted_neighbours, c_transform, certificate
 
 
 def test_the_c_transform_is_the_brute_force_minimum(rng):
@@ -55,3 +55,27 @@ def test_the_lifted_query_finds_the_least_reduced_costs_under_scaling_and_shifti
     for detrend in (False, True):
         values = c_transform(points, others, potential, detrend)
         np.testing.assert_allclose(values, brute, atol=1e-9 * scale)
+
+
+@pytest.mark.parametrize("detrend", [False, True])
+def test_grouped_columns_give_the_same_least_reduced_costs_and_bound(rng, detrend):
+    # three groups as scaled one-hot columns (the crossing price's lift), a potential with a
+    # large offset per group: queried apart, the same minima as the brute force
+    groups_p, groups_q = rng.integers(0, 3, 90), rng.integers(0, 3, 110)
+    lift = 0.7 * np.eye(3)
+    x = np.hstack([rng.normal(size=(90, 3)), lift[groups_p]])
+    y = np.hstack([rng.normal(size=(110, 3)) + 0.3, lift[groups_q]])
+    potential = rng.normal(size=110) + 40.0 * groups_q
+    reduced = cdist(x, y, "sqeuclidean") - potential[None, :]
+    scale = np.abs(reduced).max()
+    values, nearest = c_transform(x, y, potential, detrend, True, grouped_columns=3)
+    np.testing.assert_allclose(values, reduced.min(axis=1), atol=1e-12 * scale)
+    np.testing.assert_allclose(reduced[np.arange(90), nearest], values, atol=1e-12 * scale)
+    found = _lifted_neighbours(x, y, potential, 4, detrend, grouped_columns=3)
+    least = np.sort(reduced, axis=1)[:, :4]
+    np.testing.assert_allclose(np.take_along_axis(reduced, found, 1), least, atol=1e-12 * scale)
+    a, b = np.full(90, 1 / 90), np.full(110, 1 / 110)
+    plain = squared_euclidean_lower_bound(x, y, a, b, potential)
+    grouped = certificate(x, y, a, b, potential, detrend, grouped_columns=3).lower_bound
+    assert grouped == pytest.approx(plain, rel=1e-12)
+    assert grouped <= ot.emd2(a, b, cdist(x, y, "sqeuclidean")) * (1 + 1e-12)

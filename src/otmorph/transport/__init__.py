@@ -9,6 +9,7 @@ Public API::
     knn_support(x, y, k=15, ...) / support_is_feasible  -> Support / bool
     guided_positions(x, y, a, b, clusters=1000)         -> (n, d) coarse-guided P
     squared_euclidean_lower_bound(x, y, a, b, g)        -> float (dual bound)
+    c_transform(x, y, g) / relative_gap(upper, lower)   -> (n,) min_j |x_i − y_j|² − g_j / gap
     round_plan(plan)                                    -> RoundedPairs (T̂)
     plan_pairs(plan)                                    -> RoundedPairs (a basic plan's own)
     ThreadShare(total)                                  -> threads shared by concurrent solves
@@ -18,7 +19,11 @@ Implementations live in private modules and are re-exported here.
 
 from otmorph.transport._cloud_problem import GUIDES, InfeasibleSupportError
 from otmorph.transport._coarse_guide import guided_positions
-from otmorph.transport._dual_bound import squared_euclidean_lower_bound
+from otmorph.transport._dual_bound import (
+    c_transform,
+    relative_gap,
+    squared_euclidean_lower_bound,
+)
 from otmorph.transport._exact import EXACT_SOLVERS, ExactResult, solve_exact
 from otmorph.transport._priced_sinkhorn import PricedSinkhornResult, priced_sinkhorn
 from otmorph.transport._rounding import RoundedPairs, plan_pairs, round_plan
@@ -44,11 +49,13 @@ __all__ = [
     "SparseExactResult",
     "Support",
     "ThreadShare",
+    "c_transform",
     "check_weights",
     "guided_positions",
     "knn_support",
     "plan_pairs",
     "priced_sinkhorn",
+    "relative_gap",
     "round_plan",
     "solve_exact",
     "sparse_network_simplex",

@@ -82,10 +82,17 @@ class Certificate:
     columns: np.ndarray
 
 
-def certificate(x, y, a, b, potential_y, detrend: bool = False) -> Certificate:
-    """:func:`squared_euclidean_lower_bound`, keeping the minimisers of its two transforms."""
-    potential_x, nearest_q = c_transform(x, y, potential_y, detrend, with_nearest=True)
-    potential_y, nearest_p = c_transform(y, x, potential_x, detrend, with_nearest=True)
+def certificate(
+    x, y, a, b, potential_y, detrend: bool = False, grouped_columns: int = 0
+) -> Certificate:
+    """:func:`squared_euclidean_lower_bound`, keeping the minimisers of its two transforms
+    (``grouped_columns``: see :func:`c_transform`)."""
+    potential_x, nearest_q = c_transform(
+        x, y, potential_y, detrend, with_nearest=True, grouped_columns=grouped_columns
+    )
+    potential_y, nearest_p = c_transform(
+        y, x, potential_x, detrend, with_nearest=True, grouped_columns=grouped_columns
+    )
     bound = float(np.sum(a * potential_x) + np.sum(b * potential_y))  # no BLAS: see _sinkhorn
     return Certificate(
         bound,
@@ -101,6 +108,7 @@ def violated_edges(
     potential_y: np.ndarray,
     per_point: int = 4,
     tolerance: float = 0.0,
+    grouped_columns: int = 0,
 ) -> np.ndarray:
     """Pairs (i, j) whose reduced cost |x_i − y_j|² − f_i − g_j is below −``tolerance``.
 
@@ -109,6 +117,8 @@ def violated_edges(
     gain for (f, g) to stop being violated, Schmitzer's shielding in its
     simplest form. With none returned, (f, g) is feasible for the full dual
     and a plan on the support with these potentials is optimal over all pairs.
+
+    ``grouped_columns``: see :func:`c_transform`.
 
     Returns
     -------
@@ -120,7 +130,7 @@ def violated_edges(
         (x, y, potential_x, potential_y, False),
         (y, x, potential_y, potential_x, True),
     ):
-        nearest = _lifted_neighbours(points, others, other, per_point)
+        nearest = _lifted_neighbours(points, others, other, per_point, False, grouped_columns)
         mine = np.repeat(np.arange(len(points)), nearest.shape[1])
         theirs = nearest.ravel()
         reduced = np.sum((points[mine] - others[theirs]) ** 2, axis=1) - own[mine] - other[theirs]
@@ -138,6 +148,7 @@ def c_transform(
     potential: np.ndarray,
     detrend: bool = False,
     with_nearest: bool = False,
+    grouped_columns: int = 0,
 ):
     """The c-transform of ``potential`` for the squared Euclidean cost, by one lifted 1-NN query.
 
@@ -154,6 +165,14 @@ def c_transform(
         byte-identical.
     with_nearest : bool
         Also return the minimising index of every point.
+    grouped_columns : int
+        The last this many columns hold few distinct rows (a group code, such
+        as the crossing price's scaled one-hot vectors): ``others`` is split
+        into its groups of equal last columns and each is queried apart on the
+        leading columns, their |p − o|² added exactly. The same minima; one
+        lifted query in all d columns is many times slower there, the
+        potential's offsets between groups widening its ball (tomato4d days 0
+        → 3, 25k × 180k points in three groups: 8.5 s a certificate).
 
     Returns
     -------
@@ -162,14 +181,16 @@ def c_transform(
     (n,) int64, only with ``with_nearest``
         The j reaching it.
     """
-    nearest = _lifted_neighbours(points, others, potential, 1, detrend)[:, 0]
+    nearest = _lifted_neighbours(points, others, potential, 1, detrend, grouped_columns)[:, 0]
     # the exact value at the neighbour found, not the lifted distance's rounding
     values = np.sum((points - others[nearest]) ** 2, axis=1) - potential[nearest]
     return (values, nearest.astype(np.int64)) if with_nearest else values
 
 
-def _lifted_neighbours(points, others, potential, count, detrend=False):
+def _lifted_neighbours(points, others, potential, count, detrend=False, grouped_columns=0):
     """(len(points), count) indices of ``others`` of least |p − o_j|² − potential_j."""
+    if grouped_columns:
+        return _grouped_neighbours(points, others, potential, count, detrend, grouped_columns)
     queries, residual = points, potential
     if detrend:
         queries, residual = _without_quadratic_trend(points, others, potential)
@@ -181,6 +202,27 @@ def _lifted_neighbours(points, others, potential, count, detrend=False):
     count = min(count, len(others))
     _, nearest = tree.query(lifted_points, k=count, workers=-1)
     return np.asarray(nearest).reshape(len(points), count)
+
+
+def _grouped_neighbours(points, others, potential, count, detrend, grouped_columns):
+    """:func:`_lifted_neighbours` by groups of ``others`` with equal last ``grouped_columns``."""
+    lead = points.shape[1] - grouped_columns
+    _, group = np.unique(others[:, lead:], axis=0, return_inverse=True)
+    group = group.reshape(-1)
+    candidates, values = [], []
+    for members in (np.flatnonzero(group == index) for index in range(int(group.max()) + 1)):
+        found = _lifted_neighbours(
+            points[:, :lead], others[members, :lead], potential[members], count, detrend
+        )
+        chosen = members[found]
+        candidates.append(chosen)
+        values.append(
+            np.sum((points[:, None, :] - others[chosen]) ** 2, axis=2) - potential[chosen]
+        )
+    candidates, values = np.hstack(candidates), np.hstack(values)
+    # the count least over the groups; stable, so ties go to the earlier group
+    best = np.argsort(values, axis=1, kind="stable")[:, : min(count, len(others))]
+    return np.take_along_axis(candidates, best, axis=1)
 
 
 # the trend's curvature at most: queries are scaled by 1 / (1 − α), a growth of up to 10×

@@ -115,6 +115,9 @@ class PricedSinkhornResult:
         zero``, ``stopped at max_rounds``, ``not refined`` (``max_rounds=0``)
         or ``not converged`` (``max_iter`` reached)), support sizes,
         ``epsilon``, and per run its edges, iterations and bounds.
+    potential_y : (m,) float64 or None
+        The last run's potential g on Q (input order), certified like the
+        others: its double c-transform is a lower bound.
     """
 
     plan: sparse.csr_matrix
@@ -122,6 +125,7 @@ class PricedSinkhornResult:
     marginal_error: float
     iterations: int
     diagnostics: dict = field(default_factory=dict)
+    potential_y: np.ndarray | None = None
 
 
 def priced_sinkhorn(
@@ -139,6 +143,8 @@ def priced_sinkhorn(
     threads: int | ThreadShare = 1,
     guide: str = "coarse",
     coarse_clusters: int = 1000,
+    grouped_columns: int = 0,
+    start: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> PricedSinkhornResult:
     """Squared Euclidean OT between two clouds, priced until the potentials are dual feasible.
 
@@ -180,6 +186,14 @@ def priced_sinkhorn(
         Starting support from P moved by the coarse transport, or from P itself.
     coarse_clusters : int
         Voxel clusters per cloud of the coarse transport, at most.
+    grouped_columns : int
+        The last this many columns are a group code (few distinct rows): the
+        certificate's transforms query each group apart
+        (:func:`otmorph.transport._dual_bound.c_transform`), with the same bound.
+    start : ((n,), (m,)) float64, optional
+        Potentials (f, g) to start from at the final ε, in input order, instead
+        of the coarse problem's dual and its ε stages: a solve of nearly this
+        problem (the crossing price's groups, each solved alone).
     """
     if not (tol > 0 and pricing_tol > 0 and epsilon_factor > 0):
         raise ValueError(
@@ -206,7 +220,15 @@ def priced_sinkhorn(
         epsilon = min(epsilon, max(wanted, smallest))
     stages = _epsilon_stages(float(support.costs.max()), epsilon)
     f, g = np.zeros(n), np.zeros(m)
-    if problem.coarse is not None:
+    if start is not None:
+        start_f, start_g = (np.asarray(values, dtype=np.float64) for values in start)
+        if start_f.shape != (n,) or start_g.shape != (m,):
+            raise ValueError(
+                f"start: expected shapes ({n},) and ({m},), received {start_f.shape} and "
+                f"{start_g.shape}"
+            )
+        f, g, stages = start_f[problem.order_x], start_g[problem.order_y], [epsilon]
+    elif problem.coarse is not None:
         # Multiscale: start from the coarse problem's dual, right down to the clusters'
         # spread, so only the ε stages below it remain (50k → 180k tomato4d points:
         # 150 iterations to 1e-2 instead of 1,190 through 9 stages)
@@ -259,7 +281,7 @@ def priced_sinkhorn(
             # after fewer iterations the bound can be far lower (whole clouds, first priced at
             # 10 × pricing_tol: 165.0 against 170.5 after the polish), so where the polished
             # plan misses max_gap, its potentials are certified once more.
-            bound = certificate(x, y, a, b, g, detrend=True)
+            bound = certificate(x, y, a, b, g, True, grouped_columns)
             lower = max(lower, bound.lower_bound)
             estimate = relative_gap(_normalised_cost(support, values, a), lower)
             rounds[-1].update(lower_bound=lower, estimated_gap=estimate)
@@ -289,7 +311,7 @@ def priced_sinkhorn(
                 refinement = "not converged"
                 break
             if relative_gap(upper, lower) > max_gap:
-                bound = certificate(x, y, a, b, g, detrend=True)
+                bound = certificate(x, y, a, b, g, True, grouped_columns)
                 lower = max(lower, bound.lower_bound)
             rounds[-1].update(lower_bound=lower, upper_bound=upper)
             if relative_gap(upper, lower) <= max_gap:
@@ -322,7 +344,7 @@ def priced_sinkhorn(
         epsilon = max(epsilon / 2 ** _halvings(seen, max_gap), smallest)
         stages = [epsilon]
     if refinement == "not converged":  # every other end certified the last potentials
-        lower = max(lower, certificate(x, y, a, b, g, detrend=True).lower_bound)
+        lower = max(lower, certificate(x, y, a, b, g, True, grouped_columns).lower_bound)
     gap = relative_gap(upper, lower)
     converged = run.error <= tol
     # Pairs priced after the last run (settled at the last ε) are left out: no plan uses them.
@@ -332,6 +354,8 @@ def priced_sinkhorn(
     plan = sparse.csr_matrix(
         (values, (problem.order_x[rows], problem.order_y[columns])), shape=(n, m)
     )
+    potential_y = np.empty(m)
+    potential_y[problem.order_y] = g
     return PricedSinkhornResult(
         plan,
         float(np.sum(values * costs)),  # no BLAS: see _sinkhorn
@@ -355,6 +379,7 @@ def priced_sinkhorn(
             "upper_bound": upper,
             "optimality_gap": gap,
         },
+        potential_y,
     )
 
 

@@ -44,8 +44,8 @@ from scipy import sparse
 from otmorph.transport._cloud_problem import InfeasibleSupportError, cloud_problem
 from otmorph.transport._dual_bound import (
     PRICING_TOLERANCE,
+    certificate,
     relative_gap,
-    squared_euclidean_lower_bound,
     violated_edges,
 )
 from otmorph.transport._support import Support, with_pairs
@@ -69,12 +69,16 @@ class SparseExactResult:
         Support sizes, non-zeros, POT's result code, and for the squared
         Euclidean cost ``lower_bound`` (the dual bound on the optimum over all
         pairs) and ``optimality_gap`` = (cost − lower_bound) / cost.
+    potential_y : (m,) float64 or None
+        The last solve's dual potential g on Q (input order) that the lower
+        bound is the double c-transform of; None for other costs.
     """
 
     plan: sparse.csr_matrix
     cost: float
     marginal_error: float
     diagnostics: dict = field(default_factory=dict)
+    potential_y: np.ndarray | None = None
 
 
 def sparse_network_simplex(
@@ -90,6 +94,7 @@ def sparse_network_simplex(
     coarse_clusters: int = 1000,
     max_gap: float | None = 0.02,
     max_rounds: int = MAX_ROUNDS,
+    grouped_columns: int = 0,
 ) -> SparseExactResult:
     """Exact OT between two point clouds restricted to the kNN support, refined until certified.
 
@@ -120,6 +125,10 @@ def sparse_network_simplex(
         the problem is solved again (at most ``max_rounds`` solves in all); None
         solves once on the kNN support and only records the gap.
     max_rounds : int
+    grouped_columns : int
+        The last this many columns are a group code (few distinct rows): the
+        bound's transforms and the pricing query each group apart
+        (:func:`otmorph.transport._dual_bound.c_transform`), with the same result.
 
     Raises
     ------
@@ -140,7 +149,9 @@ def sparse_network_simplex(
         solved = _solve_on_support(support.rows, support.columns, support.costs, a, b, n, m)
         value, bound = solved.value, None
         if cost == "sqeuclidean":
-            bound = squared_euclidean_lower_bound(problem.x, problem.y, a, b, solved.potential_y)
+            bound = certificate(
+                problem.x, problem.y, a, b, solved.potential_y, grouped_columns=grouped_columns
+            ).lower_bound
         gap = None if bound is None else relative_gap(value, bound)
         rounds.append({"edges": len(support.rows), "cost": value, "lower_bound": bound, "gap": gap})
         if gap is None or max_gap is None:
@@ -154,7 +165,7 @@ def sparse_network_simplex(
             break
         priced = violated_edges(
             problem.x, problem.y, solved.potential_x, solved.potential_y,
-            tolerance=PRICING_TOLERANCE * max(value, 1e-300),
+            tolerance=PRICING_TOLERANCE * max(value, 1e-300), grouped_columns=grouped_columns,
         )  # fmt: skip
         grown = with_pairs(support, priced[:, 0], priced[:, 1], problem.x, problem.y, cost)
         if grown is support:
@@ -168,6 +179,10 @@ def sparse_network_simplex(
     result = sparse.csr_matrix(
         (values, (problem.order_x[plan_rows], problem.order_y[plan_columns])), shape=(n, m)
     )
+    potential_y = None
+    if cost == "sqeuclidean":
+        potential_y = np.empty(m)
+        potential_y[problem.order_y] = solved.potential_y
     return SparseExactResult(
         result,
         value,
@@ -186,6 +201,7 @@ def sparse_network_simplex(
             "first_round_gap": rounds[0]["gap"],
             "refinement": refinement,
         },
+        potential_y,
     )
 
 
