@@ -70,7 +70,7 @@ from otmorph.plants.segment import segment_with_settings
 from otmorph.plants.segment_transport import TransportSettings, transport_matches
 from otmorph.plants.skeleton_choice import choose_skeleton
 from otmorph.plants.virtual import virtual_segments
-from otmorph.stages.transport import match_problems
+from otmorph.stages.transport import crossing_price, match_problems
 from otmorph.synthetic.organs import Organ, organ_scan, organ_truth
 from otmorph.synthetic.plants import PlantModel, synthetic_scan
 
@@ -78,6 +78,7 @@ ROOT = Path(__file__).resolve().parents[1]
 OUTPUT = ROOT / "benchmarks" / "output"
 GLOBAL_POINTS = 6000
 SEGMENT: dict = {}  # segment settings over the defaults (--segment key=value)
+TRANSPORT: dict = {}  # transport settings over the defaults (--transport key=value)
 
 
 @dataclass
@@ -418,7 +419,10 @@ def segmentwise(
     match_overrides = {"consistent_labels": consistent}
     if candidates is not None:
         match_overrides["candidates"] = list(candidates)
-    settings = _settings(labels, {"match": match_overrides, "segment": dict(SEGMENT)})
+    settings = _settings(
+        labels,
+        {"match": match_overrides, "segment": dict(SEGMENT), "transport": dict(TRANSPORT)},
+    )
     names = case.names
     if labels != "none":
         union = sorted(set(names[0]) | set(names[1]))
@@ -455,10 +459,12 @@ def segmentwise(
         match["decay"],
     )
     summary = {
+        "by": "labels" if result.chosen == "labels" else "shape",
+        "correspondence": {"creation_cost": result.creation_cost},
         "matches": [
             {"kind": m.kind, "source_segments": list(m.source), "target_segments": list(m.target)}
             for m in result.matches
-        ]
+        ],
     }
     problems = match_problems(
         segmentation_arrays(segmentations[0]),
@@ -467,12 +473,14 @@ def segmentwise(
         virtual,
         match["decay"],
     )
+    transport_settings = TransportSettings(**settings["transport"])
     pairs, _ = transport_matches(
         case.points[0],
         case.points[1],
         problems,
-        TransportSettings(**settings["transport"]),
+        transport_settings,
         threads=2,
+        crossing_price=crossing_price(summary, transport_settings),
     )
     if pairs_out is not None:
         pairs_out.append(pairs)
@@ -636,15 +644,17 @@ def main() -> None:
     parser.add_argument("--fresh", action="store_true", help="fresh seeds instead of the suite")
     parser.add_argument("--second-fresh", action="store_true", help="the second set of fresh seeds")
     parser.add_argument("--segment", action="append", default=[], help="key=value (YAML)")
+    parser.add_argument("--transport", action="append", default=[], help="key=value (YAML)")
     parser.add_argument(
         "--candidates", action="store_true", help="also each matching candidate alone"
     )
     arguments = parser.parse_args()
     import yaml
 
-    for item in arguments.segment:
-        key, value = item.split("=", 1)
-        SEGMENT[key] = yaml.safe_load(value)
+    for items, settings in ((arguments.segment, SEGMENT), (arguments.transport, TRANSPORT)):
+        for item in items:
+            key, value = item.split("=", 1)
+            settings[key] = yaml.safe_load(value)
     stem = "correspondence"
     if arguments.second_fresh:
         cases, stem = second_fresh_cases(), "correspondence_second_fresh"

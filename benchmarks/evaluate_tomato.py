@@ -152,22 +152,30 @@ def main() -> None:
         )
     lines += [
         "",
-        "| scans | transport pairs | problems | ot_solve s | cost (mm²) | optimum ≥ | widest gap |",
-        "|---|---:|---:|---:|---:|---:|---:|",
+        "| scans | transport pairs | problems | crossing | ot_solve s | cost (mm²) | optimum ≥ "
+        "| widest gap |",
+        "|---|---:|---:|---|---:|---:|---:|---:|",
     ]
     indices = range(len(SCANS))
     for source, target in [(i, i + 1) for i in indices[:-1]] + [(i, i + 2) for i in indices[:-2]]:
         name = f"{source:03d}_{target:03d}"
         transport = json.loads((results / f"transport/{name}.json").read_text())
         seconds = _seconds(logs / f"transport/{name}.log")
-        # summed over the problems; the bound is certified per problem (network simplex)
+        # summed over the problems, each certified (the matched groups' joint problem, where
+        # they may cross, as one)
+        crossing = transport.get("crossing")
         solved = [m for m in transport["matches"] if m.get("lower_bound") is not None]
+        solved += [crossing] if crossing is not None else []
         cost = sum(m["cost"] for m in solved)
         bound = sum(m["lower_bound"] for m in solved)
         gap = max((m["optimality_gap"] for m in solved), default=0.0)
+        route = "—"
+        if crossing is not None:
+            kept = [m["crossing"]["kept"] for m in transport["matches"] if "crossing" in m]
+            route = f"{crossing['route']} (kept ≥ {min(kept):.1%})"
         lines.append(
             f"| day {SCANS[source][1]:g} → {SCANS[target][1]:g} | {transport['pairs']} | "
-            f"{len(transport['matches'])} | {seconds:.2f} | {cost:.2f} | {bound:.2f} | "
+            f"{len(transport['matches'])} | {route} | {seconds:.2f} | {cost:.2f} | {bound:.2f} | "
             f"{gap:.1%} |"
         )
     evaluation = json.loads((results / "evaluation.json").read_text())

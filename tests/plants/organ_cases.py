@@ -125,15 +125,17 @@ def pair_names(matches, segmentation_p, segmentation_q):
 
 
 def reconstruction(points_p, segmentation_p, points_q, segmentation_q, matches, t):
-    """The segment-wise animation of ``matches`` at local time ``t`` (workflow defaults)."""
+    """The segment-wise animation of ``matches`` at local time ``t`` (workflow defaults, no
+    crossing between the matched groups: the matching alone is compared)."""
     virtual = virtual_segments(
         points_p, segmentation_p, points_q, segmentation_q, matches, 30, "z", "fall"
     )
     summary = {
+        "by": "shape",
         "matches": [
             {"kind": m.kind, "source_segments": list(m.source), "target_segments": list(m.target)}
             for m in matches
-        ]
+        ],
     }
     problems = match_problems(
         segmentation_arrays(segmentation_p),

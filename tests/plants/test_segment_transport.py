@@ -175,3 +175,128 @@ def test_auto_gives_large_problems_to_the_priced_route_and_says_which_solved_eac
         np.testing.assert_array_equal(alone.target_point, pairs.target_point[mine])
     with pytest.raises(ValueError, match="auto_points"):
         TransportSettings(auto_points=0)
+
+
+def _wrongly_paired(rng):
+    """Two organs, L at x = 0 and R at x = 1 (100 points each, the same on both scans); in P
+    the matching swapped their tips (the last 20 points of each), so that segment-wise each
+    tip must travel to the other organ."""
+    organ_l = np.column_stack([rng.normal(0, 0.02, (100, 2)), np.linspace(0, 1, 100)])
+    organ_r = organ_l + np.array([1.0, 0.0, 0.0])
+    points_p = np.concatenate([organ_l, organ_r])
+    points_q = points_p + rng.normal(0, 0.005, (200, 3))
+    group_p = [np.r_[0:80, 180:200], np.r_[100:180, 80:100]]
+    group_q = [np.arange(100), np.arange(100, 200)]
+    problems = [MatchProblem(p, q, crossable=True) for p, q in zip(group_p, group_q, strict=True)]
+    return points_p, points_q, problems
+
+
+@pytest.mark.parametrize("solver", ["network_simplex", "priced_sinkhorn"])
+def test_a_crossing_price_undoes_one_wrong_pairing(rng, solver):
+    points_p, points_q, problems = _wrongly_paired(rng)
+    settings = TransportSettings(solver=solver)
+    tip = lambda pairs: np.isin(pairs.source_point, np.r_[80:100, 180:200])  # noqa: E731
+    alone, _ = transport_matches(points_p, points_q, problems, settings)
+    # without the price the tips are carried to the other organ, an organ spacing away
+    assert np.linalg.norm(alone.end - alone.start, axis=1)[tip(alone)].min() > 0.5
+    crossed, records = transport_matches(points_p, points_q, problems, settings, 2, None, 0.1)
+    moved = np.linalg.norm(crossed.end - crossed.start, axis=1)
+    assert moved[tip(crossed)].max() < 0.2  # each stays on its organ
+    assert set(crossed.source_point) == set(range(200))
+    assert set(crossed.target_point) == set(range(200))
+    # the pairs keep their source's match; each group kept all but its swapped tip
+    np.testing.assert_array_equal(
+        crossed.match, np.isin(crossed.source_point, problems[1].source_points)
+    )
+    joint = records[0]["crossing"]["transport"]
+    assert joint["route"] == "one transport"  # the groups' potentials close a negative cycle
+    assert joint["crossing"] == {"price": 0.1, "matches": [0, 1]}
+    assert "transport" not in records[1]["crossing"]
+    for record in records:
+        assert record["crossing"]["kept"] == pytest.approx(0.8, abs=0.02)
+        assert record["crossing"]["mass"] == pytest.approx(0.5)
+        assert record["pairs"] == (crossed.match == record["match"]).sum()
+    # the groups' shares of the cost add up to the joint transport's
+    assert sum(record["cost"] for record in records) == pytest.approx(joint["cost"], rel=1e-9)
+    again, _ = transport_matches(points_p, points_q, problems, settings, 1, None, 0.1)
+    for name, value in crossed.arrays().items():  # the same bytes on one thread
+        np.testing.assert_array_equal(getattr(again, name), value)
+
+
+@pytest.mark.parametrize("solver", ["network_simplex", "priced_sinkhorn"])
+@pytest.mark.parametrize("swapped", [True, False])
+def test_the_crossing_transport_is_certified_against_the_exact_optimum(rng, solver, swapped):
+    """Its cost lies within its certified gap of POT's optimum of |x − y|² + μ [groups differ]
+    with the group-balanced masses, and the bound never exceeds that optimum: solved as one
+    transport where the pairing is wrong, from the groups alone where it is right."""
+    import ot
+
+    points_p, points_q, problems = _wrongly_paired(rng)
+    if not swapped:
+        problems = [
+            MatchProblem(problem.target_points, problem.target_points, crossable=True)
+            for problem in problems
+        ]
+    price = 0.1
+    # uneven groups, so that the masses ½ (p + q) differ between the sides' points
+    problems[0] = MatchProblem(
+        problems[0].source_points[10:], problems[0].target_points, crossable=True
+    )
+    group_p, group_q = np.full(200, -1), np.zeros(200, int)
+    group_p[problems[0].source_points], group_p[problems[1].source_points] = 0, 1
+    group_q[problems[1].target_points] = 1
+    kept = group_p >= 0
+    counts_p, counts_q = np.bincount(group_p[kept]), np.bincount(group_q)
+    share = 0.5 * (counts_p / counts_p.sum() + counts_q / counts_q.sum())
+    a = (share / counts_p)[group_p[kept]]
+    b = (share / counts_q)[group_q]
+    cost = ot.dist(points_p[kept], points_q) + price * (group_p[kept][:, None] != group_q[None, :])
+    _, records = transport_matches(
+        points_p, points_q, problems, TransportSettings(solver=solver), 1, None, price
+    )
+    optimum = ot.emd2(a, b, cost, numItermax=10**7)
+    record = records[0]["crossing"]["transport"]
+    assert record["route"] == ("one transport" if swapped else "groups alone")
+    upper = record.get("upper_bound", record["cost"])
+    assert record["lower_bound"] <= optimum * (1 + 1e-9)
+    assert optimum <= upper * (1 + 1e-9)
+    assert upper - optimum <= record["optimality_gap"] * upper + 1e-12
+    # the groups alone, weighted by their masses, cost what the joint record says they do
+    alone = sum(r["crossing"]["mass"] * r["crossing"]["alone"]["cost"] for r in records)
+    assert record["cost_alone"] == pytest.approx(alone, rel=1e-12)
+    assert (record["cost"] < 0.9 * alone) if swapped else (record["cost"] == alone)
+
+
+def test_a_huge_crossing_price_is_the_segment_wise_transport(rng):
+    points_p, points_q = _scans(rng)
+    problems = [
+        MatchProblem(p.source_points, p.target_points, crossable=True)
+        for p in _problems(points_p)[:2]
+    ]
+    settings = TransportSettings(solver="network_simplex", prealign="none", max_gap=0.0)
+    _, alone_records = transport_matches(points_p, points_q, problems, settings)
+    joint, joint_records = transport_matches(points_p, points_q, problems, settings, 1, None, 1e3)
+    assert joint_records[0]["crossing"]["transport"]["route"] == "groups alone"
+    assert all(record["crossing"]["kept"] == pytest.approx(1.0) for record in joint_records)
+    assert (joint.match == np.where(np.isin(joint.source_point, np.arange(200)), 0, 1)).all()
+    # each group's cost is its own optimal cost weighted by its mass ½ (p + q)
+    share = 0.5 * (np.array([200, 100]) / 300 + np.array([260, 90]) / 350)
+    for mass, joint_record, alone_record in zip(share, joint_records, alone_records, strict=True):
+        assert joint_record["crossing"]["mass"] == pytest.approx(mass)
+        assert joint_record["cost"] == pytest.approx(mass * alone_record["cost"], rel=1e-9)
+
+
+def test_only_matches_by_shape_are_crossable_and_one_group_is_solved_alone(rng):
+    from otmorph.stages.transport import crossing_price
+
+    points_p, points_q = _scans(rng)
+    summary = {"by": "shape", "correspondence": {"creation_cost": 2.0}}
+    assert crossing_price(summary, TransportSettings()) == pytest.approx(1.0)  # 0.5 λ
+    assert crossing_price(summary, TransportSettings(crossing_price=None)) is None
+    single = [MatchProblem(np.arange(300), np.arange(430), crossable=True)]
+    _, records = transport_matches(points_p, points_q, single, TransportSettings(), 1, None, 1.0)
+    assert "crossing" not in records[0]
+    with pytest.raises(ValueError, match="crossing_price"):
+        TransportSettings(crossing_price=-1.0)
+    with pytest.raises(ValueError, match="crossing_price"):
+        transport_matches(points_p, points_q, single, TransportSettings(), 1, None, -1.0)

@@ -36,14 +36,17 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import sparse
 
 from otmorph.arrays import product_without_blas
 from otmorph.plants.interpolate import PointPairs
 from otmorph.transport import (
     GUIDES,
     ThreadShare,
+    c_transform,
     plan_pairs,
     priced_sinkhorn,
+    relative_gap,
     sparse_network_simplex,
     sparse_sinkhorn,
 )
@@ -56,6 +59,12 @@ PREALIGNMENTS = ("gaussian", "none")
 # Covariances get this share of their mean variance on the diagonal, so that flat
 # leaves and thin stems (rank-deficient covariances) still have a map.
 COVARIANCE_REGULARISATION = 1e-3
+# μ / λ: the price of a unit of mass crossing between matched groups, as a share of the
+# criterion's creation price λ (see transport_matches)
+CROSSING_PRICE = 0.5
+# group shifts that improve by no more than this share of the largest D_gh have converged
+# (rounding, not a cycle)
+SHIFT_TOLERANCE = 1e-12
 
 
 @dataclass(frozen=True)
@@ -73,6 +82,7 @@ class TransportSettings:
     pricing_epsilon_factor: float = 0.04
     max_gap: float | None = 0.02
     auto_points: int = AUTO_POINTS
+    crossing_price: float | None = CROSSING_PRICE
 
     def __post_init__(self):
         if self.solver not in SOLVERS:
@@ -93,6 +103,10 @@ class TransportSettings:
             )
         if self.max_gap is not None and not self.max_gap >= 0:
             raise ValueError(f"max_gap: expected ≥ 0 or None, received {self.max_gap}")
+        if self.crossing_price is not None and not self.crossing_price >= 0:
+            raise ValueError(
+                f"crossing_price: expected ≥ 0 or None, received {self.crossing_price}"
+            )
 
 
 @dataclass(frozen=True)
@@ -108,12 +122,16 @@ class MatchProblem:
     decay_target : (n, 3) float64 or None
         The end positions of a lost segment's points.
     fade : bool
+    crossable : bool
+        A matched pair of segment groups whose mass may cross to other crossable
+        groups at ``crossing_price`` (:func:`transport_matches`).
     """
 
     source_points: np.ndarray
     target_points: np.ndarray
     decay_target: np.ndarray | None = None
     fade: bool = False
+    crossable: bool = False
 
 
 def transport_matches(
@@ -123,8 +141,35 @@ def transport_matches(
     settings: TransportSettings,
     threads: int = 1,
     on_done=None,
+    crossing_price: float | None = None,
 ) -> tuple[PointPairs, list[dict]]:
     """Solve every match's transport and concatenate its point pairs (:func:`plan_pairs`).
+
+    With ``crossing_price`` μ, the crossable problems (two or more) form one
+    transport problem instead of one each: matched group g gets the mass
+    ½ (p_g + q_g) on both sides (p_g, q_g: its shares of the crossable points
+    of P and of Q), spread evenly over its points, and mass may move between
+    groups at the cost |x − y|² + μ. One wrong pairing then costs μ a unit of
+    mass to undo, where alone it cannot be undone at all; μ = ∞ is the
+    segment-wise transport. These pairs keep their positions (no
+    pre-alignment) and carry their source's match.
+
+    Most matchings need no crossing, and that is decided from the groups
+    alone: each is solved by itself first, and where its potentials, each
+    group's shifted by one constant, are dual feasible across the groups too
+    (the shifts exist unless the groups' least reduced costs across, plus μ,
+    close a negative cycle: Bellman–Ford on the G groups), the groups' plans
+    are the joint problem's solution, certified by the same bound (the
+    shifts cancel, every group holding the same mass on both sides). Only
+    otherwise is the joint problem solved: the groups enter as extra
+    coordinates, the group's one-hot vector times √(μ / 2), which add exactly
+    μ to every crossing pair's squared distance, so the solvers and their
+    certificates run unchanged (the certificate queries each group apart:
+    ``grouped_columns``); the priced route starts from the groups' shifted
+    potentials; and where its plan costs no less than the groups' own
+    (its ε, its support), those are kept, under its bound. Solved whole it
+    costs many times the groups' time at scan sizes (tomato4d days 3 → 5,
+    180k × 261k points: 715 s against 43 s, and it kept every group's mass).
 
     Parameters
     ----------
@@ -137,16 +182,37 @@ def transport_matches(
         Problems solved at once.
     on_done : callable, optional
         Called as ``on_done(match, diagnostics)`` when a problem finishes (progress).
+    crossing_price : float, optional
+        μ in scan units²; None: every problem alone.
 
     Returns
     -------
     pairs : PointPairs
     diagnostics : list of dict
         Per match: sizes, solver, cost, pairs, seconds (not in artifacts), and for
-        Sinkhorn iterations, marginal error, converged.
+        Sinkhorn iterations, marginal error, converged. A crossable match solved
+        with the others gets its sizes, solver, pairs and share of the cost
+        (the mass it sends, crossings at |x − y|² + μ), and ``crossing``: its mass
+        (``mass``), the share of it that stays in its group (``kept``) and its
+        transport alone (``alone``, per unit of its mass, as a problem alone
+        has it); the first of them also the joint problem's record
+        (``transport``: its ``route``, ``"groups alone"`` or ``"one
+        transport"``, matches, price, cost, ``cost_alone`` and certificate,
+        the solver figures on the second route, and ``joint``, the joint
+        solve's, where it ran and was not kept).
     """
     if threads < 1:
         raise ValueError(f"threads: expected ≥ 1, received {threads}")
+    if crossing_price is not None and not crossing_price >= 0:
+        raise ValueError(f"crossing_price: expected ≥ 0 or None, received {crossing_price}")
+    joint = (
+        [number for number, problem in enumerate(problems) if problem.crossable]
+        if crossing_price is not None
+        else []
+    )
+    if len(joint) < 2:  # nothing to cross to
+        joint = []
+    crossing = set(joint)
 
     # The problems running share the threads: one alone (the evaluation's whole-cloud
     # baseline, or the last of a pair) gets them all from its next Sinkhorn run on.
@@ -155,25 +221,229 @@ def transport_matches(
     def solve(number: int):
         started = time.perf_counter()
         with share.solving():
-            pairs, record = _solve_one(
-                points_p, points_q, problems[number], settings, number, share
+            # a crossable group alone is the joint problem's restriction: raw positions
+            prealign = settings.prealign == "gaussian" and number not in crossing
+            solved = _solve_one(
+                points_p, points_q, problems[number], settings, number, share, prealign
             )
-        record["seconds"] = time.perf_counter() - started
-        if on_done is not None:
-            on_done(number, record)
-        return pairs, record
+        solved[1]["seconds"] = time.perf_counter() - started
+        if on_done is not None and number not in crossing:
+            on_done(number, solved[1])
+        return solved
 
-    # Largest first (the longest job would otherwise start last and run alone); the
+    # Largest first (the longest problem would otherwise start last and run alone); the
     # results are put back in match order.
     sizes = [len(problem.source_points) + len(problem.target_points) for problem in problems]
     order = sorted(range(len(problems)), key=lambda number: (-sizes[number], number))
     with ThreadPoolExecutor(max_workers=threads) as pool:
         futures = {number: pool.submit(solve, number) for number in order}
         results = [futures[number].result() for number in range(len(problems))]
-    return PointPairs.concatenate([pairs for pairs, _ in results]), [r for _, r in results]
+    pieces = [pairs for pairs, _, _ in results]
+    records = [record for _, record, _ in results]
+    if joint:
+        started = time.perf_counter()
+        alone = {number: results[number] for number in joint}
+        with share.solving():
+            found_pieces, found_records = _solve_crossing(
+                points_p, points_q, problems, alone, crossing_price, settings, share
+            )
+        spent = time.perf_counter() - started
+        for number in joint:
+            pieces[number], records[number] = found_pieces[number], found_records[number]
+            records[number]["seconds"] = results[number][1]["seconds"] + spent
+            if on_done is not None:
+                on_done(number, records[number])
+    return PointPairs.concatenate(pieces), records
 
 
-def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, threads):
+def _solve_crossing(points_p, points_q, problems, alone, price, settings, threads):
+    """The crossable problems as one transport at ``price`` a unit of crossing mass.
+
+    ``alone``: each one's (pairs, record, potential on Q) solved by itself on
+    the raw positions, keyed by match number. Returns the pairs and records
+    of each of them, keyed by match number.
+    """
+    joint = sorted(alone)
+    sources = [np.asarray(problems[n].source_points, dtype=np.int64) for n in joint]
+    targets = [np.asarray(problems[n].target_points, dtype=np.int64) for n in joint]
+    for number, source, target in zip(joint, sources, targets, strict=True):
+        if len(source) == 0 or len(target) == 0:
+            raise ValueError(
+                f"match {number}: a crossable match needs points on both sides, "
+                f"received {len(source)} and {len(target)}"
+            )
+    sizes_p = np.array([len(source) for source in sources])
+    sizes_q = np.array([len(target) for target in targets])
+    group_mass = 0.5 * (sizes_p / sizes_p.sum() + sizes_q / sizes_q.sum())
+    alone_records = {  # without their seconds: records go into artifacts
+        number: {key: value for key, value in alone[number][1].items() if key != "seconds"}
+        for number in joint
+    }
+    own_costs = np.array([alone_records[number]["cost"] for number in joint])
+    cost_alone = float(np.sum(group_mass * own_costs))
+    summary = {
+        "crossing": {"price": float(price), "matches": [int(n) for n in joint]},
+        "cost_alone": cost_alone,
+    }
+    potentials = [alone[number][2] for number in joint]
+    duals = None
+    if all(potential is not None for potential in potentials):
+        duals = _group_duals(
+            [points_p[source] for source in sources],
+            [points_q[target] for target in targets],
+            potentials,
+            price,
+        )
+    upper = [alone_records[n].get("upper_bound", alone_records[n]["cost"]) for n in joint]
+    upper_alone = float(np.sum(group_mass * np.array(upper)))
+    if duals is not None and duals.feasible:
+        # no crossing pays: the groups' plans solve the joint problem, certified as they are
+        record = {
+            "route": "groups alone",
+            "cost": cost_alone,
+            "lower_bound": float(np.sum(group_mass * duals.bounds)),
+            "upper_bound": upper_alone,
+            **summary,
+        }
+        return _groups_alone(alone, alone_records, joint, group_mass, record)
+
+    group_p = np.repeat(np.arange(len(joint)), sizes_p)
+    group_q = np.repeat(np.arange(len(joint)), sizes_q)
+    a = (group_mass / sizes_p)[group_p]
+    b = (group_mass / sizes_q)[group_q]
+    lift = np.sqrt(price / 2) * np.eye(len(joint))
+    source, target = np.concatenate(sources), np.concatenate(targets)
+    x = np.hstack([points_p[source], lift[group_p]])
+    y = np.hstack([points_q[target], lift[group_q]])
+    start = None
+    if duals is not None:  # the groups' potentials, shifted as near feasible as they go
+        start = (
+            np.concatenate([f + c for f, c in zip(duals.inner, duals.shifts, strict=True)]),
+            np.concatenate([g - c for g, c in zip(duals.outer, duals.shifts, strict=True)]),
+        )
+    record, plan, _ = _solve_cloud(x, y, a, b, settings, threads, len(joint), start)
+    record = {"route": "one transport", **record, **summary}
+    if record.get("upper_bound", record["cost"]) >= upper_alone:
+        # the joint solve found no cheaper plan than the groups' own (its ε, its support):
+        # they are kept, under the joint solve's bound
+        kept_record = {
+            "route": "groups alone",
+            "cost": cost_alone,
+            "lower_bound": record.get("lower_bound"),
+            "upper_bound": upper_alone,
+            **summary,
+            "joint": {key: value for key, value in record.items() if key not in summary},
+        }
+        return _groups_alone(alone, alone_records, joint, group_mass, kept_record)
+    rounded = plan_pairs(plan)
+    record["pairs"] = len(rounded.source)
+    entries = sparse.coo_matrix(plan)
+    sender = group_p[entries.row]
+    # each group's share of the cost: the mass it sends, at |x − y|² (+ μ where it crosses)
+    costs = np.sum((x[entries.row] - y[entries.col]) ** 2, axis=1) * entries.data
+    cost = np.bincount(sender, costs, len(joint))
+    kept = np.bincount(sender, entries.data * (sender == group_q[entries.col]), len(joint))
+    sent = np.bincount(sender, entries.data, len(joint))
+    rows_group = group_p[rounded.source]
+    pieces, records = {}, {}
+    for index, number in enumerate(joint):
+        chosen = np.flatnonzero(rows_group == index)
+        pieces[number] = PointPairs(
+            points_p[source[rounded.source[chosen]]],
+            points_q[target[rounded.target[chosen]]],
+            np.full(len(chosen), number, dtype=np.int64),
+            source[rounded.source[chosen]],
+            target[rounded.target[chosen]],
+            np.zeros(len(chosen), dtype=bool),
+        )
+        records[number] = {
+            "match": number,
+            "sizes": [int(sizes_p[index]), int(sizes_q[index])],
+            "solver": record["solver"],
+            "cost": float(cost[index]),
+            "pairs": len(chosen),
+            "crossing": {
+                "mass": float(group_mass[index]),
+                "kept": float(kept[index] / sent[index]) if sent[index] > 0 else 1.0,
+                "alone": alone_records[number],
+            },
+        }
+    records[joint[0]]["crossing"]["transport"] = record
+    return pieces, records
+
+
+def _groups_alone(alone, alone_records, joint, group_mass, record):
+    """The crossable matches' own pairs and records, under the joint ``record``."""
+    lower = record["lower_bound"]
+    record["optimality_gap"] = None if lower is None else relative_gap(record["upper_bound"], lower)
+    pieces, records = {}, {}
+    for index, number in enumerate(joint):
+        own = alone_records[number]
+        pieces[number] = alone[number][0]
+        records[number] = {
+            "match": number,
+            "sizes": own["sizes"],
+            "solver": own["solver"],
+            "cost": float(group_mass[index] * own["cost"]),
+            "pairs": own["pairs"],
+            **({"converged": own["converged"]} if "converged" in own else {}),
+            "crossing": {"mass": float(group_mass[index]), "kept": 1.0, "alone": own},
+        }
+    records[joint[0]]["crossing"]["transport"] = record
+    return pieces, records
+
+
+@dataclass(frozen=True)
+class _GroupDuals:
+    """Per group (f_g, g_g) dual feasible within it, its bound, and the group shifts c."""
+
+    inner: list  # f_g, (|P_g|,) each
+    outer: list  # g_g, (|Q_g|,) each
+    bounds: np.ndarray  # (G,) mean f_g + mean g_g
+    shifts: np.ndarray  # (G,) c
+    feasible: bool  # (f_g + c_g, g_g − c_g) feasible for the joint problem
+
+
+def _group_duals(clouds_p, clouds_q, potentials, price) -> _GroupDuals:
+    """The groups' potentials and whether, shifted, they are feasible at ``price`` across.
+
+    Group g's potential on Q gives, by two c-transforms within the group, a
+    dual feasible pair (f_g, g_g) and the bound mean f_g + mean g_g. With
+    group constants c (f_g + c_g, g_g − c_g) they are feasible for the joint
+    problem iff c_g − c_h ≤ D_gh = μ + min over i in g, j in h of the reduced
+    cost |x_i − y_j|² − f_i − g_j for every pair of groups: difference
+    constraints, met by shortest paths unless D closes a negative cycle
+    (then the shifts are those of the last of G Bellman–Ford rounds).
+    """
+    count = len(clouds_p)
+    inner, outer, bounds = [], [], np.empty(count)
+    for index, (x, y, potential) in enumerate(zip(clouds_p, clouds_q, potentials, strict=True)):
+        f = c_transform(x, y, potential, detrend=True)
+        g = c_transform(y, x, f, detrend=True)
+        inner.append(f)
+        outer.append(g)
+        bounds[index] = np.mean(f) + np.mean(g)
+    least = np.zeros((count, count))
+    for source in range(count):
+        for target in range(count):
+            if source != target:
+                reduced = c_transform(
+                    clouds_p[source], clouds_q[target], outer[target], detrend=True
+                )
+                least[source, target] = price + np.min(reduced - inner[source])
+    # Bellman–Ford from a virtual source: constraint c_g − c_h ≤ D_gh is the edge h → g
+    shifts = np.zeros(count)
+    slack = SHIFT_TOLERANCE * max(float(np.max(np.abs(least))), 1e-300)
+    for _ in range(count):
+        relaxed = np.minimum(shifts, np.min(shifts[:, None] + least.T, axis=0))
+        if not np.any(relaxed < shifts - slack):
+            return _GroupDuals(inner, outer, bounds, shifts, True)
+        shifts = relaxed
+    return _GroupDuals(inner, outer, bounds, shifts, False)
+
+
+def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, threads, prealign):
+    """One match's pairs, record and the potential on Q its bound came from (or None)."""
     source = np.asarray(problem.source_points, dtype=np.int64)
     target = np.asarray(problem.target_points, dtype=np.int64)
     if len(source) == 0:
@@ -193,13 +463,39 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
             np.full(len(source), -1, dtype=np.int64),
             np.full(len(source), problem.fade),
         )
-        return pairs, {"match": number, "kind": "decay", "sizes": [len(source), len(source)]}
+        record = {"match": number, "kind": "decay", "sizes": [len(source), len(source)]}
+        return pairs, record, None
     if len(target) == 0:
         raise ValueError(f"match {number}: the target side holds no points")
     x, y = points_p[source], points_q[target]
+    moved = gaussian_prealignment(x, y) if prealign else x
+    record, plan, potential = _solve_cloud(moved, y, None, None, settings, threads)
+    rounded = plan_pairs(plan)
+    record = {"match": number, "sizes": [len(source), len(target)], **record}
+    record["pairs"] = len(rounded.source)
+    pairs = PointPairs(
+        x[rounded.source],
+        y[rounded.target],
+        np.full(len(rounded.source), number, dtype=np.int64),
+        source[rounded.source],
+        target[rounded.target],
+        np.zeros(len(rounded.source), dtype=bool),
+    )
+    return pairs, record, potential if not prealign else None
+
+
+def _solve_cloud(x, y, a, b, settings, threads, grouped_columns=0, start=None):
+    """One transport between clouds x and y (masses a, b; None: even) by the settings' solver.
+
+    Returns its record (solver, cost and the solver's figures, a warning where
+    the solve fell short), its plan, (n, m) in units of a's total, and the
+    potential on y its certificate came from (None for plain Sinkhorn).
+    ``grouped_columns``: the last columns' group code, ``start``: potentials
+    (f, g) for the priced route to start from (see
+    :func:`otmorph.transport.priced_sinkhorn`).
+    """
     solver = resolved_solver(settings, len(x), len(y))
-    record = {"match": number, "sizes": [len(source), len(target)], "solver": solver}
-    moved = gaussian_prealignment(x, y) if settings.prealign == "gaussian" else x
+    record = {"solver": solver}
     # the starting support, the same for every solver
     support = {
         "k": settings.k,
@@ -208,8 +504,11 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
     }
     # and the same Sinkhorn iterations for both entropic solvers
     entropic = {"tol": settings.tolerance, "max_iter": settings.max_iterations, "threads": threads}
+    sizes = f"{len(x)} × {len(y)} points"
     if solver == "network_simplex":
-        result = sparse_network_simplex(moved, y, max_gap=settings.max_gap, **support)
+        result = sparse_network_simplex(
+            x, y, a, b, max_gap=settings.max_gap, grouped_columns=grouped_columns, **support
+        )
         record.update(result.diagnostics)
         record.update(cost=result.cost, marginal_error=result.marginal_error)
         if result.diagnostics["refinement"] == "stopped at max_rounds":
@@ -217,13 +516,17 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
                 f"certified gap to the optimum {result.diagnostics['optimality_gap']:.2%} is "
                 "above max_gap "
                 f"{settings.max_gap:.2%} after {result.diagnostics['rounds']} solves "
-                f"({len(x)} × {len(y)} points, {result.diagnostics['support_edges']} edges)"
+                f"({sizes}, {result.diagnostics['support_edges']} edges)"
             )
     elif solver == "priced_sinkhorn":
         result = priced_sinkhorn(
-            moved,
+            x,
             y,
+            a,
+            b,
             epsilon_factor=settings.pricing_epsilon_factor,
+            grouped_columns=grouped_columns,
+            start=start,
             **entropic,
             **support,
             # null: the solver's own target (2 %); it always prices
@@ -235,19 +538,20 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
         if not result.diagnostics["converged"]:
             record["warning"] = (
                 f"priced Sinkhorn stopped at marginal error {result.marginal_error:.3g} above "
-                f"tolerance {settings.tolerance:g} ({len(x)} × {len(y)} points, "
-                f"{result.iterations} iterations)"
+                f"tolerance {settings.tolerance:g} ({sizes}, {result.iterations} iterations)"
             )
         elif gap > allowed:
             record["warning"] = (
                 f"certified gap to the optimum {gap:.2%} is above max_gap {allowed:.2%} "
-                f"after {len(result.diagnostics['epsilon_levels'])} ε levels ({len(x)} × "
-                f"{len(y)} points, ε = {result.diagnostics['epsilon']:.3g})"
+                f"after {len(result.diagnostics['epsilon_levels'])} ε levels ({sizes}, "
+                f"ε = {result.diagnostics['epsilon']:.3g})"
             )
     else:
         result = sparse_sinkhorn(
-            moved,
+            x,
             y,
+            a,
+            b,
             epsilon_factor=settings.epsilon_factor,
             warn=False,  # problems run on threads; the stage logs the message
             **entropic,
@@ -263,17 +567,7 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
             added_edges=result.diagnostics["added_edges"],
             warning=result.diagnostics.get("message"),
         )
-    rounded = plan_pairs(result.plan)
-    record["pairs"] = len(rounded.source)
-    pairs = PointPairs(
-        x[rounded.source],
-        y[rounded.target],
-        np.full(len(rounded.source), number, dtype=np.int64),
-        source[rounded.source],
-        target[rounded.target],
-        np.zeros(len(rounded.source), dtype=bool),
-    )
-    return pairs, record
+    return record, result.plan, getattr(result, "potential_y", None)
 
 
 def resolved_solver(settings: TransportSettings, source_points: int, target_points: int) -> str:

@@ -280,6 +280,11 @@ properties:
               type: [number, "null"]
               minimum: 0
               default: 0.02
+            crossing_price:
+              description: "The price mu of a unit of mass that crosses from one matched group of segments to another, as this multiple of the match's creation price lambda (match artifact, correspondence.creation_cost). The matched groups of a matching by shape are then one transport: each group gets the mass (p + q) / 2 on both sides (p, q its shares of the matched points of each scan) and mass may move between groups at |x - y|^2 + mu, so one wrong pairing can be undone where it costs more than mu; growth and decay keep their own transports, and groups matched by equal part names (consistent_labels) their own. null, every matched group alone (the thesis' segment-wise transport, with its Gaussian pre-alignment)."
+              type: [number, "null"]
+              minimum: 0
+              default: 0.5
         frames_per_time_unit:
           description: Animation frames per unit of scan time (frames are spaced by acquisition time).
           type: number

@@ -24,7 +24,11 @@ from otmorph.stages.logs import Progress, stage_logger
 def match_problems(
     segment_p: dict, segment_q: dict, summary: dict, virtual: dict, decay_mode: str
 ) -> list[MatchProblem]:
-    """The transport problem of every match of a ``hierarchy_match`` artifact, in order."""
+    """The transport problem of every match of a ``hierarchy_match`` artifact, in order.
+
+    The matched groups of a matching by shape are crossable (see
+    :func:`transport_matches`); those matched by equal part names are not.
+    """
     segmentation_p = segmentation_from_arrays(segment_p)
     segmentation_q = segmentation_from_arrays(segment_q)
 
@@ -51,9 +55,17 @@ def match_problems(
                 MatchProblem(
                     segmentation_p.group_members(match["source_segments"]),
                     segmentation_q.group_members(match["target_segments"]),
+                    crossable=summary["by"] == "shape",
                 )
             )
     return problems
+
+
+def crossing_price(summary: dict, settings: TransportSettings) -> float | None:
+    """μ of a scan pair (scan units²): ``settings.crossing_price`` × the match's λ, or None."""
+    if settings.crossing_price is None:
+        return None
+    return settings.crossing_price * summary["correspondence"]["creation_cost"]
 
 
 def solve_pair(
@@ -85,21 +97,49 @@ def solve_pair(
     def on_done(number, record):
         finished.append(number)
         detail = f"(match {number}: {record['sizes'][0]} → {record['sizes'][1]} points"
-        if "iterations" in record:
-            detail += f", {record['iterations']} iterations, error {record['marginal_error']:.2g}"
-        if record.get("optimality_gap") is not None:
-            detail += f", gap to the optimum ≤ {record['optimality_gap']:.2%} of the cost"
+        crossing = record.get("crossing", {})
+        joint = crossing.get("transport")
+        figures = crossing.get("alone", record)
+        if joint is not None:
+            together = joint["route"] == "one transport"
+            if together:
+                verdict = "crossings pay, solved as one transport"
+            elif "joint" in joint:
+                verdict = "solved as one transport, no cheaper: the groups' own plans kept"
+            else:
+                verdict = "no crossing pays"
+            detail += (
+                f"; matches {joint['crossing']['matches']} at crossing price "
+                f"{joint['crossing']['price']:.4g}: {verdict}"
+            )
+            figures = joint if together else figures
+        if "iterations" in figures:
+            detail += f", {figures['iterations']} iterations, error {figures['marginal_error']:.2g}"
+        if figures.get("optimality_gap") is not None:
+            detail += f", gap to the optimum ≤ {figures['optimality_gap']:.2%} of the cost"
+        if "crossing" in record:
+            detail += f", {record['crossing']['kept']:.1%} of its mass kept"
         progress.step(len(finished), detail + f", {record['seconds']:.2f} s)")
-        if record.get("warning"):
-            logger.warning("match %d: %s", number, record["warning"])
+        if figures.get("warning"):
+            logger.warning("match %d: %s", number, figures["warning"])
 
+    price = crossing_price(summary, transport_settings)
     pairs, records = transport_matches(
-        arrays_p["points"], arrays_q["points"], problems, transport_settings, threads, on_done
+        arrays_p["points"],
+        arrays_q["points"],
+        problems,
+        transport_settings,
+        threads,
+        on_done,
+        price,
     )
     for record, match in zip(records, summary["matches"], strict=True):
         record.pop("seconds")
         record["kind"] = match["kind"]
+    crossing = _crossing_summary(records, transport_settings)
     not_converged = [r["match"] for r in records if r.get("converged") is False]
+    if crossing is not None and crossing.get("converged") is False:
+        not_converged += crossing["crossing"]["matches"]
     write_npz(output_arrays, pairs.arrays())
     write_json(
         output_summary,
@@ -109,6 +149,7 @@ def solve_pair(
             "pairs": len(pairs),
             "points": [len(arrays_p["points"]), len(arrays_q["points"])],
             "not_converged": not_converged,
+            "crossing": crossing,
             "matches": records,
         },
     )
@@ -120,6 +161,17 @@ def solve_pair(
             transport_settings.tolerance,
             not_converged,
         )
+
+
+def _crossing_summary(records: list[dict], settings: TransportSettings) -> dict | None:
+    """The joint transport of the crossable matches (taken out of its first record), or None."""
+    for record in records:
+        transport = record.get("crossing", {}).pop("transport", None)
+        if transport is not None:
+            transport["factor_of_creation_cost"] = settings.crossing_price
+            transport.pop("seconds", None)
+            return transport
+    return None
 
 
 def colored_intervals(transports: list[str | Path], scan_arrays: list[str | Path]):
