@@ -7,7 +7,12 @@ import ot
 import pytest
 
 from otmorph.transport import _sinkhorn as sinkhorn_module
-from otmorph.transport import priced_sinkhorn, round_plan
+from otmorph.transport import (
+    c_transform,
+    priced_sinkhorn,
+    round_plan,
+    squared_euclidean_lower_bound,
+)
 from otmorph.transport._priced_sinkhorn import feasible_plan_cost
 from otmorph.transport._support import knn_support
 
@@ -195,3 +200,22 @@ def test_local_pricing_searches_at_a_loose_error_and_certifies_at_pricing_tol(rn
     certified = [run for run in log if "lower_bound" in run]
     assert certified and all(run["tolerance"] in (1e-2, 1e-3) for run in certified)
     assert result.diagnostics["optimality_gap"] < 0.02 and result.marginal_error <= 1e-3
+
+
+def test_a_start_from_a_solved_problems_potentials_is_certified_and_checked(rng):
+    x, y = _turned_leaf(rng, 700, 900)
+    first = priced_sinkhorn(x, y)
+    optimum = ot.emd2(np.full(700, 1 / 700), np.full(900, 1 / 900), ot.dist(x, y))
+    # the potential on Q is the one certified: its bound lies below the optimum
+    bound = squared_euclidean_lower_bound(
+        x, y, np.full(700, 1 / 700), np.full(900, 1 / 900), first.potential_y
+    )
+    assert bound <= optimum * (1 + 1e-9)
+    start = (c_transform(x, y, first.potential_y), first.potential_y)
+    again = priced_sinkhorn(x, y, start=start)
+    lower, upper = again.diagnostics["lower_bound"], again.diagnostics["upper_bound"]
+    assert lower <= optimum * (1 + 1e-9) <= upper * (1 + 2e-9)
+    assert again.diagnostics["optimality_gap"] <= 0.02
+    assert again.iterations <= first.iterations  # warm, at the final ε from the start
+    with pytest.raises(ValueError, match=r"start: expected shapes \(700,\) and \(900,\)"):
+        priced_sinkhorn(x, y, start=(np.zeros(700), np.zeros(899)))
