@@ -375,7 +375,7 @@ SKELETON_CHOICE_HELP = (
 )
 TRANSPORT_SETTINGS = (
     "solver", "k", "epsilon_factor", "tolerance", "max_iterations", "prealign", "guide",
-    "coarse_clusters", "pricing_epsilon_factor", "max_gap", "auto_points",
+    "coarse_clusters", "pricing_epsilon_factor", "max_gap", "auto_points", "crossing_price",
 )  # fmt: skip
 
 
