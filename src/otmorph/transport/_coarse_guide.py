@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import sparse
 
 from otmorph.transport._dual_bound import c_transform
 from otmorph.voxels import cell_keys
@@ -109,9 +110,14 @@ def coarse_transport(
     labels_x, centres_x, weights_x = voxel_clusters(x, a, clusters)
     labels_y, centres_y, weights_y = voxel_clusters(y, b, clusters)
     weights_y = weights_y * (weights_x.sum() / weights_y.sum())
-    plan, log = ot.emd(
-        weights_x, weights_y, ot.dist(centres_x, centres_y), numItermax=_COARSE_ITERATIONS, log=True
+    # Squared distances axis by axis and the barycentres by a sparse product: BLAS splits
+    # its sums over OPENBLAS_NUM_THREADS (Snakemake sets it to the rule's threads) and
+    # rounds with their number; with the crossing price's 3 + G columns the plans moved.
+    costs = sum(
+        (centres_x[:, axis, None] - centres_y[None, :, axis]) ** 2
+        for axis in range(centres_x.shape[1])
     )
+    plan, log = ot.emd(weights_x, weights_y, costs, numItermax=_COARSE_ITERATIONS, log=True)
     if log["result_code"] != 1:
         raise RuntimeError(
             f"coarse transport ({len(centres_x)} × {len(centres_y)} clusters) did not reach "
@@ -124,7 +130,7 @@ def coarse_transport(
         centres_x,
         centres_y,
         np.asarray(log["u"], dtype=np.float64),
-        (plan @ centres_y) / weights_x[:, None],
+        (sparse.csr_matrix(plan) @ centres_y) / weights_x[:, None],
         float(max(spread_x, spread_y)),
         float(log["cost"]),
     )
