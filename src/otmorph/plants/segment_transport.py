@@ -266,12 +266,6 @@ def _solve_crossing(points_p, points_q, problems, alone, price, settings, thread
     joint = sorted(alone)
     sources = [np.asarray(problems[n].source_points, dtype=np.int64) for n in joint]
     targets = [np.asarray(problems[n].target_points, dtype=np.int64) for n in joint]
-    for number, source, target in zip(joint, sources, targets, strict=True):
-        if len(source) == 0 or len(target) == 0:
-            raise ValueError(
-                f"match {number}: a crossable match needs points on both sides, "
-                f"received {len(source)} and {len(target)}"
-            )
     sizes_p = np.array([len(source) for source in sources])
     sizes_q = np.array([len(target) for target in targets])
     group_mass = 0.5 * (sizes_p / sizes_p.sum() + sizes_q / sizes_q.sum())
@@ -348,14 +342,8 @@ def _solve_crossing(points_p, points_q, problems, alone, price, settings, thread
     pieces, records = {}, {}
     for index, number in enumerate(joint):
         chosen = np.flatnonzero(rows_group == index)
-        pieces[number] = PointPairs(
-            points_p[source[rounded.source[chosen]]],
-            points_q[target[rounded.target[chosen]]],
-            np.full(len(chosen), number, dtype=np.int64),
-            source[rounded.source[chosen]],
-            target[rounded.target[chosen]],
-            np.zeros(len(chosen), dtype=bool),
-        )
+        senders, receivers = source[rounded.source[chosen]], target[rounded.target[chosen]]
+        pieces[number] = _transported_pairs(points_p, points_q, senders, receivers, number)
         records[number] = {
             "match": number,
             "sizes": [int(sizes_p[index]), int(sizes_q[index])],
@@ -473,15 +461,22 @@ def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, thre
     rounded = plan_pairs(plan)
     record = {"match": number, "sizes": [len(source), len(target)], **record}
     record["pairs"] = len(rounded.source)
-    pairs = PointPairs(
-        x[rounded.source],
-        y[rounded.target],
-        np.full(len(rounded.source), number, dtype=np.int64),
-        source[rounded.source],
-        target[rounded.target],
-        np.zeros(len(rounded.source), dtype=bool),
+    pairs = _transported_pairs(
+        points_p, points_q, source[rounded.source], target[rounded.target], number
     )
     return pairs, record, potential if not prealign else None
+
+
+def _transported_pairs(points_p, points_q, sources, targets, number) -> PointPairs:
+    """The pairs (P point ``sources[k]`` → Q point ``targets[k]``) of match ``number``."""
+    return PointPairs(
+        points_p[sources],
+        points_q[targets],
+        np.full(len(sources), number, dtype=np.int64),
+        sources,
+        targets,
+        np.zeros(len(sources), dtype=bool),
+    )
 
 
 def _solve_cloud(x, y, a, b, settings, threads, grouped_columns=0, start=None):

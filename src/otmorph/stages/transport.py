@@ -169,7 +169,6 @@ def _crossing_summary(records: list[dict], settings: TransportSettings) -> dict 
         transport = record.get("crossing", {}).pop("transport", None)
         if transport is not None:
             transport["factor_of_creation_cost"] = settings.crossing_price
-            transport.pop("seconds", None)
             return transport
     return None
 
