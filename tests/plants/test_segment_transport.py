@@ -3,7 +3,13 @@
 import numpy as np
 import pytest
 
-from otmorph.plants.segment_transport import MatchProblem, TransportSettings, transport_matches
+from otmorph.plants.segment_transport import (
+    MatchProblem,
+    TransportSettings,
+    _group_duals,
+    _solve_one,
+    transport_matches,
+)
 
 
 def _scans(rng):
@@ -259,12 +265,52 @@ def test_the_crossing_transport_is_certified_against_the_exact_optimum(rng, solv
     assert record["route"] == ("one transport" if swapped else "groups alone")
     upper = record.get("upper_bound", record["cost"])
     assert record["lower_bound"] <= optimum * (1 + 1e-9)
+    # the bound from the groups' own potentials bounds it too, and is the one kept where
+    # the groups solve it
+    assert record["groups_lower_bound"] <= record["lower_bound"]
+    assert (record["groups_lower_bound"] < record["lower_bound"]) is swapped
     assert optimum <= upper * (1 + 1e-9)
     assert upper - optimum <= record["optimality_gap"] * upper + 1e-12
     # the groups alone, weighted by their masses, cost what the joint record says they do
     alone = sum(r["crossing"]["mass"] * r["crossing"]["alone"]["cost"] for r in records)
     assert record["cost_alone"] == pytest.approx(alone, rel=1e-12)
     assert (record["cost"] < 0.9 * alone) if swapped else (record["cost"] == alone)
+
+
+@pytest.mark.parametrize("swapped", [True, False])
+def test_the_groups_potentials_give_a_feasible_joint_dual_at_its_best_shifts(rng, swapped):
+    """Shifted by the small points-to-groups transport's duals, the groups' certified pairs
+    are dual feasible for the joint problem over all pairs; their value bounds its optimum,
+    and falls below the groups' own bounds exactly where a crossing pays."""
+    import ot
+
+    points_p, points_q, problems = _wrongly_paired(rng)
+    if not swapped:
+        problems = [MatchProblem(p.target_points, p.target_points) for p in problems]
+    settings = TransportSettings(solver="network_simplex")
+    solved = [
+        _solve_one(points_p, points_q, problem, settings, number, 1, False)
+        for number, problem in enumerate(problems)
+    ]
+    price, mass = 0.1, np.array([0.5, 0.5])
+    sources = [points_p[problem.source_points] for problem in problems]
+    targets = [points_q[problem.target_points] for problem in problems]
+    duals = _group_duals(sources, targets, [result[2] for result in solved], mass, price)
+    inner, outer = duals.start
+    group = np.repeat([0, 1], 100)
+    cost = ot.dist(np.concatenate(sources), np.concatenate(targets))
+    cost += price * (group[:, None] != group[None, :])
+    assert (inner[:, None] + outer[None, :] <= cost + 1e-12).all()
+    weights = np.full(200, 1 / 200)
+    assert np.sum(weights * inner) + np.sum(weights * outer) == pytest.approx(duals.lower_bound)
+    optimum = ot.emd2(weights, weights, cost, numItermax=10**7)
+    assert duals.lower_bound <= optimum * (1 + 1e-9)
+    own = sum(0.5 * result[1]["lower_bound"] for result in solved)
+    assert duals.own_bound == pytest.approx(own, rel=1e-12)
+    assert duals.crossing_pays(own) is swapped
+    # where the tips cross, the bound falls below the groups' own by nearly what crossing
+    # saves (0.198 → optimum 0.020, bound 0.013 on this seed)
+    assert optimum - duals.lower_bound <= 0.1 * (own - optimum) + 1e-12
 
 
 def test_a_huge_crossing_price_is_the_segment_wise_transport(rng):

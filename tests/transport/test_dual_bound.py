@@ -79,3 +79,24 @@ def test_grouped_columns_give_the_same_least_reduced_costs_and_bound(rng, detren
     grouped = certificate(x, y, a, b, potential, detrend, grouped_columns=3).lower_bound
     assert grouped == pytest.approx(plain, rel=1e-12)
     assert grouped <= ot.emd2(a, b, cdist(x, y, "sqeuclidean")) * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("detrend", [False, True])
+@pytest.mark.parametrize("count", [1, 3])
+def test_a_point_s_own_group_first_prunes_the_others_and_keeps_the_minima(rng, detrend, count):
+    # a lift wide against the clouds (most points' own group wins, so the other groups are
+    # queried for few values), a group smaller than count, points of no group at all
+    groups_p = rng.integers(0, 4, 300)
+    groups_q = np.concatenate([rng.integers(0, 3, 247), [3, 3, 3]])[:250]
+    groups_q[-2:] = 3  # group 3: two points
+    lift = np.vstack([3.0 * np.eye(4), np.zeros((1, 4))])  # row 4: no group's code
+    groups_p[:10] = 4
+    x = np.hstack([rng.normal(size=(300, 3)), lift[groups_p]])
+    y = np.hstack([1.2 * rng.normal(size=(250, 3)) + 0.2, lift[groups_q]])
+    potential = 0.3 * np.sum(y[:, :3] ** 2, axis=1) + rng.normal(0, 0.1, 250) + groups_q
+    reduced = cdist(x, y, "sqeuclidean") - potential[None, :]
+    scale = np.abs(reduced).max()
+    found = _lifted_neighbours(x, y, potential, count, detrend, grouped_columns=4)
+    least = np.sort(reduced, axis=1)[:, :count]
+    np.testing.assert_allclose(np.take_along_axis(reduced, found, 1), least, atol=1e-12 * scale)
+    assert (np.diff(np.take_along_axis(reduced, found, 1), axis=1) >= -1e-12 * scale).all()

@@ -26,6 +26,11 @@ def test_network_simplex_and_cbc_agree(rng, n, m):
         np.testing.assert_allclose(result.plan.sum(axis=0), b, rtol=0, atol=1e-12)
         assert result.marginal_error < 1e-12
     assert np.count_nonzero(simplex.plan) <= n + m - 1  # a basic (vertex) solution
+    # the network simplex's duals: feasible, and their value is the optimum (strong duality)
+    u, v = simplex.potentials
+    assert (u[:, None] + v[None, :] <= cost + 1e-12).all()
+    assert np.sum(a * u) + np.sum(b * v) == pytest.approx(simplex.value, rel=1e-12)
+    assert cbc.potentials is None
     np.testing.assert_allclose(simplex.value, ot.emd2(a, b, cost), rtol=1e-12)
 
 

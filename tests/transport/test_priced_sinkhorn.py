@@ -206,11 +206,13 @@ def test_a_start_from_a_solved_problems_potentials_is_certified_and_checked(rng)
     x, y = _turned_leaf(rng, 700, 900)
     first = priced_sinkhorn(x, y)
     optimum = ot.emd2(np.full(700, 1 / 700), np.full(900, 1 / 900), ot.dist(x, y))
-    # the potential on Q is the one certified: its bound lies below the optimum
-    bound = squared_euclidean_lower_bound(
-        x, y, np.full(700, 1 / 700), np.full(900, 1 / 900), first.potential_y
-    )
-    assert bound <= optimum * (1 + 1e-9)
+    # the pair returned is the certified one: feasible over all pairs, its value the bound
+    a, b = np.full(700, 1 / 700), np.full(900, 1 / 900)
+    f, g = first.potential_x, first.potential_y
+    assert (f[:, None] + g[None, :] <= ot.dist(x, y) + 1e-12).all()
+    assert np.sum(a * f) + np.sum(b * g) == pytest.approx(first.diagnostics["lower_bound"])
+    bound = squared_euclidean_lower_bound(x, y, a, b, g)
+    assert first.diagnostics["lower_bound"] <= bound <= optimum * (1 + 1e-9)
     start = (c_transform(x, y, first.potential_y), first.potential_y)
     again = priced_sinkhorn(x, y, start=start)
     lower, upper = again.diagnostics["lower_bound"], again.diagnostics["upper_bound"]

@@ -35,6 +35,13 @@ def test_marginals_hold_and_the_plan_is_a_vertex(rng):
     np.testing.assert_allclose(
         result.cost, np.sum(plan.data * np.sum((x[rows] - y[columns]) ** 2, axis=1)), rtol=1e-12
     )
+    # the certified pair (input order): feasible over all pairs, its value the reported bound
+    f, g = result.potential_x, result.potential_y
+    cost = np.sum((x[:, None, :] - y[None, :, :]) ** 2, axis=2)
+    assert (f[:, None] + g[None, :] <= cost + 1e-12).all()
+    lower = result.diagnostics["lower_bound"]
+    assert np.sum(f) / 400 + np.sum(g) / 300 == pytest.approx(lower, rel=1e-12)
+    assert lower <= result.cost
 
 
 def test_with_a_complete_support_it_is_the_dense_exact_optimum(rng):

@@ -47,6 +47,7 @@ from otmorph.transport import (
     plan_pairs,
     priced_sinkhorn,
     relative_gap,
+    solve_exact,
     sparse_network_simplex,
     sparse_sinkhorn,
 )
@@ -62,9 +63,9 @@ COVARIANCE_REGULARISATION = 1e-3
 # μ / λ: the price of a unit of mass crossing between matched groups, as a share of the
 # criterion's creation price λ (see transport_matches)
 CROSSING_PRICE = 0.5
-# group shifts that improve by no more than this share of the largest D_gh have converged
-# (rounding, not a cycle)
-SHIFT_TOLERANCE = 1e-12
+# a joint bound from the groups' potentials this share of the groups' cost below their own
+# bounds is rounding (of the sums over every point), not a crossing that pays
+CROSSING_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -155,19 +156,20 @@ def transport_matches(
     pre-alignment) and carry their source's match.
 
     Most matchings need no crossing, and that is decided from the groups
-    alone: each is solved by itself first, and where its potentials, each
-    group's shifted by one constant, are dual feasible across the groups too
-    (the shifts exist unless the groups' least reduced costs across, plus μ,
-    close a negative cycle: Bellman–Ford on the G groups), the groups' plans
-    are the joint problem's solution, certified by the same bound (the
-    shifts cancel, every group holding the same mass on both sides). Only
-    otherwise is the joint problem solved: the groups enter as extra
+    alone: each is solved by itself first, and its certified dual pair,
+    shifted by one constant per group, is a dual of the joint problem; the
+    best shifts come from a small exact transport (:func:`_group_duals`).
+    Where that bound reaches the groups' own, no crossing pays and the
+    groups' plans are the joint problem's solution, certified by their own
+    bounds (the shifts cancel, every group holding the same mass on both
+    sides). Only otherwise is the joint problem solved: the groups enter as extra
     coordinates, the group's one-hot vector times √(μ / 2), which add exactly
     μ to every crossing pair's squared distance, so the solvers and their
     certificates run unchanged (the certificate queries each group apart:
-    ``grouped_columns``); the priced route starts from the groups' shifted
-    potentials; and where its plan costs no less than the groups' own
-    (its ε, its support), those are kept, under its bound. Solved whole it
+    ``grouped_columns``); the priced route starts from the groups' best
+    shifted potentials; the better of its bound and theirs is kept; and
+    where its plan costs no less than the groups' own (its ε, its support),
+    those are kept, under that bound. Solved whole it
     costs many times the groups' time at scan sizes (tomato4d days 3 → 5,
     180k × 261k points: 715 s against 43 s, and it kept every group's mass).
 
@@ -197,7 +199,8 @@ def transport_matches(
         transport alone (``alone``, per unit of its mass, as a problem alone
         has it); the first of them also the joint problem's record
         (``transport``: its ``route``, ``"groups alone"`` or ``"one
-        transport"``, matches, price, cost, ``cost_alone`` and certificate,
+        transport"``, matches, price, cost, ``cost_alone``, certificate and
+        ``groups_lower_bound``, the bound from the groups' potentials,
         the solver figures on the second route, and ``joint``, the joint
         solve's, where it ran and was not kept).
     """
@@ -259,7 +262,7 @@ def transport_matches(
 def _solve_crossing(points_p, points_q, problems, alone, price, settings, threads):
     """The crossable problems as one transport at ``price`` a unit of crossing mass.
 
-    ``alone``: each one's (pairs, record, potential on Q) solved by itself on
+    ``alone``: each one's (pairs, record, certified dual pair) solved by itself on
     the raw positions, keyed by match number. Returns the pairs and records
     of each of them, keyed by match number.
     """
@@ -280,26 +283,28 @@ def _solve_crossing(points_p, points_q, problems, alone, price, settings, thread
         "cost_alone": cost_alone,
     }
     potentials = [alone[number][2] for number in joint]
+    upper = [alone_records[n].get("upper_bound", alone_records[n]["cost"]) for n in joint]
+    upper_alone = float(np.sum(group_mass * np.array(upper)))
     duals = None
     if all(potential is not None for potential in potentials):
         duals = _group_duals(
             [points_p[source] for source in sources],
             [points_q[target] for target in targets],
             potentials,
+            group_mass,
             price,
         )
-    upper = [alone_records[n].get("upper_bound", alone_records[n]["cost"]) for n in joint]
-    upper_alone = float(np.sum(group_mass * np.array(upper)))
-    if duals is not None and duals.feasible:
-        # no crossing pays: the groups' plans solve the joint problem, certified as they are
-        record = {
-            "route": "groups alone",
-            "cost": cost_alone,
-            "lower_bound": float(np.sum(group_mass * duals.bounds)),
-            "upper_bound": upper_alone,
-            **summary,
-        }
-        return _groups_alone(alone, alone_records, joint, group_mass, record)
+        summary["groups_lower_bound"] = duals.lower_bound
+        if not duals.crossing_pays(upper_alone):
+            # the groups' plans solve the joint problem, certified by their own bounds
+            record = {
+                "route": "groups alone",
+                "cost": cost_alone,
+                "lower_bound": duals.lower_bound,
+                "upper_bound": upper_alone,
+                **summary,
+            }
+            return _groups_alone(alone, alone_records, joint, group_mass, record)
 
     group_p = np.repeat(np.arange(len(joint)), sizes_p)
     group_q = np.repeat(np.arange(len(joint)), sizes_q)
@@ -309,26 +314,28 @@ def _solve_crossing(points_p, points_q, problems, alone, price, settings, thread
     source, target = np.concatenate(sources), np.concatenate(targets)
     x = np.hstack([points_p[source], lift[group_p]])
     y = np.hstack([points_q[target], lift[group_q]])
-    start = None
-    if duals is not None:  # the groups' potentials, shifted as near feasible as they go
-        start = (
-            np.concatenate([f + c for f, c in zip(duals.inner, duals.shifts, strict=True)]),
-            np.concatenate([g - c for g, c in zip(duals.outer, duals.shifts, strict=True)]),
-        )
+    start = None if duals is None else duals.start  # the groups' best joint dual
     record, plan, _ = _solve_cloud(x, y, a, b, settings, threads, len(joint), start)
+    # the better of the joint solve's bound and the groups'
+    lower = record.get("lower_bound")
+    if duals is not None and (lower is None or duals.lower_bound > lower):
+        lower = duals.lower_bound
     record = {"route": "one transport", **record, **summary}
     if record.get("upper_bound", record["cost"]) >= upper_alone:
         # the joint solve found no cheaper plan than the groups' own (its ε, its support):
-        # they are kept, under the joint solve's bound
+        # they are kept, under the better bound
         kept_record = {
             "route": "groups alone",
             "cost": cost_alone,
-            "lower_bound": record.get("lower_bound"),
+            "lower_bound": lower,
             "upper_bound": upper_alone,
             **summary,
             "joint": {key: value for key, value in record.items() if key not in summary},
         }
         return _groups_alone(alone, alone_records, joint, group_mass, kept_record)
+    if lower is not None:
+        record["lower_bound"] = lower
+        record["optimality_gap"] = relative_gap(record.get("upper_bound", record["cost"]), lower)
     rounded = plan_pairs(plan)
     record["pairs"] = len(rounded.source)
     entries = sparse.coo_matrix(plan)
@@ -383,55 +390,74 @@ def _groups_alone(alone, alone_records, joint, group_mass, record):
 
 @dataclass(frozen=True)
 class _GroupDuals:
-    """Per group (f_g, g_g) dual feasible within it, its bound, and the group shifts c."""
+    """The joint problem's best dual from the groups' own certified pairs.
 
-    inner: list  # f_g, (|P_g|,) each
-    outer: list  # g_g, (|Q_g|,) each
-    bounds: np.ndarray  # (G,) mean f_g + mean g_g
-    shifts: np.ndarray  # (G,) c
-    feasible: bool  # (f_g + c_g, g_g − c_g) feasible for the joint problem
+    Attributes
+    ----------
+    lower_bound : float
+        A lower bound on the joint optimum: the dual value of ``start``.
+    own_bound : float
+        Σ m_g (Σ a f_g + Σ b g_g), the groups' own bounds weighted by their mass; the
+        joint bound reaches it iff no crossing pays against these potentials.
+    start : ((n,), (m,)) float64
+        Joint potentials (F, G), the groups' points concatenated in order, feasible
+        for the joint problem.
+    """
+
+    lower_bound: float
+    own_bound: float
+    start: tuple[np.ndarray, np.ndarray]
+
+    def crossing_pays(self, scale: float) -> bool:
+        """Whether the joint bound lies below the groups' own by more than rounding."""
+        return self.lower_bound < self.own_bound - CROSSING_TOLERANCE * abs(scale)
 
 
-def _group_duals(clouds_p, clouds_q, potentials, price) -> _GroupDuals:
-    """The groups' potentials and whether, shifted, they are feasible at ``price`` across.
+def _group_duals(clouds_p, clouds_q, potentials, group_mass, price) -> _GroupDuals:
+    """The best joint dual made of the groups' potentials, each group's shifted by a constant.
 
-    Group g's potential on Q gives, by two c-transforms within the group, a
-    dual feasible pair (f_g, g_g) and the bound mean f_g + mean g_g. With
-    group constants c (f_g + c_g, g_g − c_g) they are feasible for the joint
-    problem iff c_g − c_h ≤ D_gh = μ + min over i in g, j in h of the reduced
-    cost |x_i − y_j|² − f_i − g_j for every pair of groups: difference
-    constraints, met by shortest paths unless D closes a negative cycle
-    (then the shifts are those of the last of G Bellman–Ford rounds).
+    Group g's certified pair (f_g, g_g) is dual feasible within it. Shifted,
+    (F, G) = (min over groups k of α_ik + c_k, g_g − c_g) is feasible for the
+    joint problem, with α_ig = f_i in i's own group and α_ik = μ + min over
+    j in Q_k of |x_i − y_j|² − g_j across (one c-transform each). Its value,
+    Σ_i a_i min_k (α_ik + c_k) − Σ_k m_k c_k + Σ_k m_k mean g_k, is greatest
+    for the shifts that solve the transport from the points of P (masses
+    a_i) to the groups (masses m_k) at cost α: by LP duality c = −v, its
+    dual on the groups, and the bound is its optimum plus Σ m_k mean g_k.
+    Sending every point to its own group reaches the groups' own bounds, so
+    the joint bound falls below them iff a crossing pays against these
+    potentials (a small exact transport, POT's network simplex, |P| × G).
     """
     count = len(clouds_p)
-    inner, outer, bounds = [], [], np.empty(count)
-    for index, (x, y, potential) in enumerate(zip(clouds_p, clouds_q, potentials, strict=True)):
-        f = c_transform(x, y, potential, detrend=True)
-        g = c_transform(y, x, f, detrend=True)
-        inner.append(f)
-        outer.append(g)
-        bounds[index] = np.mean(f) + np.mean(g)
-    least = np.zeros((count, count))
-    for source in range(count):
+    sizes = np.array([len(x) for x in clouds_p])
+    costs = np.empty((int(sizes.sum()), count))
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    for source, (x, (f, _)) in enumerate(zip(clouds_p, potentials, strict=True)):
+        rows = slice(offsets[source], offsets[source + 1])
         for target in range(count):
-            if source != target:
-                reduced = c_transform(
-                    clouds_p[source], clouds_q[target], outer[target], detrend=True
-                )
-                least[source, target] = price + np.min(reduced - inner[source])
-    # Bellman–Ford from a virtual source: constraint c_g − c_h ≤ D_gh is the edge h → g
-    shifts = np.zeros(count)
-    slack = SHIFT_TOLERANCE * max(float(np.max(np.abs(least))), 1e-300)
-    for _ in range(count):
-        relaxed = np.minimum(shifts, np.min(shifts[:, None] + least.T, axis=0))
-        if not np.any(relaxed < shifts - slack):
-            return _GroupDuals(inner, outer, bounds, shifts, True)
-        shifts = relaxed
-    return _GroupDuals(inner, outer, bounds, shifts, False)
+            costs[rows, target] = (
+                f
+                if target == source
+                else price + c_transform(x, clouds_q[target], potentials[target][1], True)
+            )
+    masses = np.repeat(group_mass / sizes, sizes)
+    solved = solve_exact(masses, group_mass, costs)
+    inner, on_groups = solved.potentials
+    means_g = np.array([np.mean(g) for _, g in potentials])
+    own = sum(
+        float(mass * (np.mean(f) + mean_g))
+        for mass, (f, _), mean_g in zip(group_mass, potentials, means_g, strict=True)
+    )
+    outer = np.concatenate([g + shift for (_, g), shift in zip(potentials, on_groups, strict=True)])
+    # the value of (F, G) itself, summed without BLAS like the solvers' bounds
+    sizes_q = np.array([len(g) for _, g in potentials])
+    masses_q = np.repeat(group_mass / sizes_q, sizes_q)
+    bound = float(np.sum(masses * inner) + np.sum(masses_q * outer))
+    return _GroupDuals(bound, own, (inner, outer))
 
 
 def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, threads, prealign):
-    """One match's pairs, record and the potential on Q its bound came from (or None)."""
+    """One match's pairs, record and the certified dual pair (f, g) of its bound (or None)."""
     source = np.asarray(problem.source_points, dtype=np.int64)
     target = np.asarray(problem.target_points, dtype=np.int64)
     if len(source) == 0:
@@ -484,7 +510,7 @@ def _solve_cloud(x, y, a, b, settings, threads, grouped_columns=0, start=None):
 
     Returns its record (solver, cost and the solver's figures, a warning where
     the solve fell short), its plan, (n, m) in units of a's total, and the
-    potential on y its certificate came from (None for plain Sinkhorn).
+    certified dual pair (f, g) of its bound (None for plain Sinkhorn).
     ``grouped_columns``: the last columns' group code, ``start``: potentials
     (f, g) for the priced route to start from (see
     :func:`otmorph.transport.priced_sinkhorn`).
@@ -562,7 +588,8 @@ def _solve_cloud(x, y, a, b, settings, threads, grouped_columns=0, start=None):
             added_edges=result.diagnostics["added_edges"],
             warning=result.diagnostics.get("message"),
         )
-    return record, result.plan, getattr(result, "potential_y", None)
+    potentials = (getattr(result, "potential_x", None), getattr(result, "potential_y", None))
+    return record, result.plan, None if potentials[0] is None else potentials
 
 
 def resolved_solver(settings: TransportSettings, source_points: int, target_points: int) -> str:

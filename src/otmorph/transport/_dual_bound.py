@@ -75,11 +75,16 @@ class Certificate:
     rows, columns : (n + m,) int64
         Each point's partner at its transform's minimum: (i, argmin_j) for every
         i, then (argmin_i, j) for every j. Pricing over all pairs needs no more.
+    potential_x, potential_y : (n,), (m,) float64
+        f = g^c and g' = f^c: dual feasible over all pairs (f_i + g'_j ≤ C_ij),
+        the bound their weighted sum.
     """
 
     lower_bound: float
     rows: np.ndarray
     columns: np.ndarray
+    potential_x: np.ndarray
+    potential_y: np.ndarray
 
 
 def certificate(
@@ -98,6 +103,8 @@ def certificate(
         bound,
         np.concatenate([np.arange(len(x)), nearest_p]),
         np.concatenate([nearest_q, np.arange(len(y))]),
+        potential_x,
+        potential_y,
     )
 
 
@@ -191,46 +198,145 @@ def _lifted_neighbours(points, others, potential, count, detrend=False, grouped_
     """(len(points), count) indices of ``others`` of least |p − o_j|² − potential_j."""
     if grouped_columns:
         return _grouped_neighbours(points, others, potential, count, detrend, grouped_columns)
-    queries, residual = points, potential
-    if detrend:
-        queries, residual = _without_quadratic_trend(points, others, potential)
-    top = float(residual.max())
-    lifted_others = np.column_stack([others, np.sqrt(top - residual)])
-    lifted_points = np.column_stack([queries, np.zeros(len(queries))])
-    # unbalanced, uncompacted: 1.8× faster to build and query here, same neighbours
-    tree = cKDTree(lifted_others, balanced_tree=False, compact_nodes=False)
     count = min(count, len(others))
-    _, nearest = tree.query(lifted_points, k=count, workers=-1)
-    return np.asarray(nearest).reshape(len(points), count)
+    return _LiftedTree(others, potential, detrend).nearest(points, count)
+
+
+class _LiftedTree:
+    """A k-d tree over ``others`` lifted by √(top − r_j), so that the nearest are the least
+    |p − o_j|² − potential_j (r: the potential, or its residual after the quadratic trend).
+
+    Per query, |p − o_j|² − potential_j = scale (D_j² − top) + κ(p), D_j the lifted
+    distance: a bound on the values is one on D_j (:meth:`least`).
+    """
+
+    def __init__(self, others, potential, detrend):
+        self.shift, self.scale, residual = 0.0, 1.0, potential
+        if detrend:
+            self.shift, self.scale, residual = _without_quadratic_trend(others, potential)
+        self.top = float(residual.max())
+        self.others, self.potential = others, potential
+        # unbalanced, uncompacted: 1.8× faster to build and query here, same neighbours
+        self.tree = cKDTree(
+            np.column_stack([others, np.sqrt(self.top - residual)]),
+            balanced_tree=False,
+            compact_nodes=False,
+        )
+
+    def nearest(self, points, count):
+        """(len(points), count) indices of the least reduced costs."""
+        _, nearest = self.tree.query(self._queries(points), k=count, workers=-1)
+        return np.asarray(nearest).reshape(len(points), count)
+
+    def least(self, points, count, below=None):
+        """(len(points), count) least reduced costs and their indices.
+
+        ``below``: (len(points),) values; only those not above are sure to be
+        found, the rest may come back as +inf (index len(others)).
+        """
+        if below is None:
+            nearest = self.nearest(points, count)
+            return self._values(points, nearest), nearest
+        queries = self._queries(points)
+        # κ(p) from the first of the others
+        reference = np.sum((points - self.others[0]) ** 2, axis=1) - self.potential[0]
+        lifted = np.sum((queries[:, :-1] - self.tree.data[0, :-1]) ** 2, axis=1)
+        offset = reference - self.scale * (lifted + self.tree.data[0, -1] ** 2 - self.top)
+        radius = (below - offset) / self.scale + self.top  # D² below which a value may enter
+        # rounding: widened by a share of the terms' size; the values are compared exactly
+        radius += _PRUNING_MARGIN * ((np.abs(below) + np.abs(offset)) / self.scale + self.top)
+        values = np.full((len(points), count), np.inf)
+        nearest = np.full((len(points), count), len(self.others), dtype=np.int64)
+        searched = np.flatnonzero(radius > 0)
+        searched = searched[np.argsort(radius[searched], kind="stable")]
+        for chunk in np.array_split(searched, min(_PRUNING_CHUNKS, max(len(searched), 1))):
+            if len(chunk) == 0:
+                continue
+            bound = float(np.sqrt(radius[chunk[-1]]))
+            _, found = self.tree.query(
+                queries[chunk], k=count, distance_upper_bound=bound, workers=-1
+            )
+            found = np.asarray(found).reshape(len(chunk), count)
+            hit = found < len(self.others)
+            nearest[chunk] = found
+            found_values = self._values(points[chunk], np.where(hit, found, 0))
+            values[chunk] = np.where(hit, found_values, np.inf)
+        return values, nearest
+
+    def _queries(self, points):
+        return np.column_stack([(points + self.shift) / self.scale, np.zeros(len(points))])
+
+    def _values(self, points, nearest):
+        return (
+            np.sum((points[:, None, :] - self.others[nearest]) ** 2, axis=2)
+            - self.potential[nearest]
+        )
+
+
+# the pruned queries' radii are widened by this share of their terms (rounding), and split
+# into this many runs of similar radius (cKDTree takes one bound a query call)
+_PRUNING_MARGIN = 1e-9
+_PRUNING_CHUNKS = 16
 
 
 def _grouped_neighbours(points, others, potential, count, detrend, grouped_columns):
-    """:func:`_lifted_neighbours` by groups of ``others`` with equal last ``grouped_columns``."""
+    """:func:`_lifted_neighbours` by groups of ``others`` with equal last ``grouped_columns``.
+
+    Each group is queried on the leading columns, the last columns' |p − o|²
+    (one constant per point and group) added exactly. A point's own group
+    (the others' last columns equal to its own) is queried first, the other
+    groups only for values that can still enter its ``count`` least: across
+    groups the crossing price's lift adds μ, and most points' own group
+    already holds better (tomato4d days 1 → 3, 50k × 180k points in three
+    groups, one certificate of the joint problem: 20.0 → 11.2 s, the same
+    bound; near-ties may resolve to another minimiser in the last bit).
+    """
     lead = points.shape[1] - grouped_columns
-    _, group = np.unique(others[:, lead:], axis=0, return_inverse=True)
-    group = group.reshape(-1)
-    candidates, values = [], []
-    for members in (np.flatnonzero(group == index) for index in range(int(group.max()) + 1)):
-        found = _lifted_neighbours(
-            points[:, :lead], others[members, :lead], potential[members], count, detrend
-        )
-        chosen = members[found]
-        candidates.append(chosen)
-        values.append(
-            np.sum((points[:, None, :] - others[chosen]) ** 2, axis=2) - potential[chosen]
-        )
-    candidates, values = np.hstack(candidates), np.hstack(values)
-    # the count least over the groups; stable, so ties go to the earlier group
-    best = np.argsort(values, axis=1, kind="stable")[:, : min(count, len(others))]
-    return np.take_along_axis(candidates, best, axis=1)
+    codes, group = np.unique(others[:, lead:], axis=0, return_inverse=True)
+    members = [np.flatnonzero(group.reshape(-1) == index) for index in range(len(codes))]
+    count = min(count, len(others))
+    matches = np.all(points[:, None, lead:] == codes[None, :, :], axis=2)
+    # a point without a group of its own is queried in full against the first
+    own = np.where(matches.any(axis=1), np.argmax(matches, axis=1), 0)
+    trees = [_LiftedTree(others[chosen, :lead], potential[chosen], detrend) for chosen in members]
+    # the count least so far per point, with their rank in the order one query of every
+    # group would list them (group, then the tree's order): ties resolve as there
+    values = np.full((len(points), count), np.inf)
+    candidates = np.zeros((len(points), count), dtype=np.int64)
+    ranks = np.full((len(points), count), np.iinfo(np.int64).max)
+    for own_first in (True, False):
+        for index, code in enumerate(codes):
+            queried = np.flatnonzero((own == index) == own_first)
+            if len(queried) == 0:
+                continue
+            width = min(count, len(members[index]))
+            lift = np.sum((points[queried, lead:] - code) ** 2, axis=1)
+            # where the count least are known, only values not above the last can enter
+            below = None if own_first else values[queried, -1] - lift
+            found_values, found = trees[index].least(points[queried, :lead], width, below)
+            block_values = np.full((len(points), width), np.inf)
+            block = np.zeros((len(points), width), dtype=np.int64)
+            block_values[queried] = found_values + lift[:, None]
+            block[queried] = members[index][np.minimum(found, len(members[index]) - 1)]
+            block_ranks = np.broadcast_to(index * count + np.arange(width), block.shape)
+            values = np.hstack([values, block_values])
+            candidates = np.hstack([candidates, block])
+            ranks = np.hstack([ranks, block_ranks])
+            keep = np.lexsort((ranks, values), axis=1)[:, :count]
+            values = np.take_along_axis(values, keep, axis=1)
+            candidates = np.take_along_axis(candidates, keep, axis=1)
+            ranks = np.take_along_axis(ranks, keep, axis=1)
+    return candidates
 
 
 # the trend's curvature at most: queries are scaled by 1 / (1 − α), a growth of up to 10×
 MAX_CURVATURE = 0.9
 
 
-def _without_quadratic_trend(points, others, potential):
-    """Queries q and residual potentials r that order the ``others`` as ``potential`` does.
+def _without_quadratic_trend(others, potential):
+    """Shift t, scale 1 − α and residual potentials r that order the ``others`` as ``potential``
+    does, for the queries q = (p + t) / (1 − α) (0, 1 and the potential itself where the
+    trend is not kept).
 
     Per query, |q − o_j|² − r_j orders the o_j as |p − o_j|² − potential_j does.
     The lifted query slows down as the potential's spread grows against the
@@ -252,7 +358,7 @@ def _without_quadratic_trend(points, others, potential):
     centre = others.mean(axis=0)
     scale = float(np.sqrt(np.mean(np.sum((others - centre) ** 2, axis=1))))
     if not scale > 0:
-        return points, potential
+        return 0.0, 1.0, potential
     unit = (others - centre) / scale
     design = np.column_stack([np.sum(unit**2, axis=1), 2 * unit, np.ones(len(unit))])
     curvature = _least_squares(design, potential)[0] / scale**2
@@ -265,8 +371,8 @@ def _without_quadratic_trend(points, others, potential):
     trend = curvature * np.sum(others**2, axis=1) + 2 * np.sum(others * shift, axis=1)
     residual = (potential - trend) / (1 - curvature)
     if not np.ptp(residual) < np.ptp(potential):
-        return points, potential
-    return (points + shift) / (1 - curvature), residual
+        return 0.0, 1.0, potential
+    return shift, 1 - curvature, residual
 
 
 def _least_squares(design, values):

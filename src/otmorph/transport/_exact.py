@@ -36,6 +36,9 @@ class ExactResult:
         ‖T 1 − a‖₁ + ‖Tᵀ 1 − b‖₁ of the returned plan.
     diagnostics : dict
         Solver details (result code, iterations limit, raw marginal error, ...).
+    potentials : ((n,), (m,)) float64 or None
+        The network simplex's optimal duals (u, v): u_i + v_j ≤ C_ij, and
+        Σ a_i u_i + Σ b_j v_j = ``value``; None from CBC.
     """
 
     plan: np.ndarray
@@ -43,6 +46,7 @@ class ExactResult:
     solver: str
     marginal_error: float
     diagnostics: dict = field(default_factory=dict)
+    potentials: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def solve_exact(
@@ -89,12 +93,13 @@ def solve_exact(
         raise ValueError("cost: entries must be finite")
     # Rescale b onto a's total so that the solvers see exactly balanced masses.
     b = b * (a.sum() / b.sum())
+    potentials = None
     if solver == "network_simplex":
-        plan, diagnostics = _network_simplex(a, b, cost)
+        plan, diagnostics, potentials = _network_simplex(a, b, cost)
     else:
         plan, diagnostics = _cbc(a, b, cost)
     error = _marginal_error(plan, a, b)
-    return ExactResult(plan, float(np.sum(plan * cost)), solver, error, diagnostics)
+    return ExactResult(plan, float(np.sum(plan * cost)), solver, error, diagnostics, potentials)
 
 
 def _network_simplex(a, b, cost):
@@ -106,11 +111,13 @@ def _network_simplex(a, b, cost):
             f"network simplex did not reach the optimum: result code {log['result_code']} "
             f"({log['warning']}); problem {cost.shape[0]} × {cost.shape[1]}"
         )
-    return np.asarray(plan, dtype=np.float64), {
+    diagnostics = {
         "result_code": int(log["result_code"]),
         "max_iterations": _NETWORK_SIMPLEX_ITERATIONS,
         "nonzeros": int(np.count_nonzero(plan)),
     }
+    duals = (np.asarray(log["u"], dtype=np.float64), np.asarray(log["v"], dtype=np.float64))
+    return np.asarray(plan, dtype=np.float64), diagnostics, duals
 
 
 def _cbc(a, b, cost):

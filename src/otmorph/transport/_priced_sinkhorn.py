@@ -115,9 +115,10 @@ class PricedSinkhornResult:
         zero``, ``stopped at max_rounds``, ``not refined`` (``max_rounds=0``)
         or ``not converged`` (``max_iter`` reached)), support sizes,
         ``epsilon``, and per run its edges, iterations and bounds.
-    potential_y : (m,) float64 or None
-        The last run's potential g on Q (input order), certified like the
-        others: its double c-transform is a lower bound.
+    potential_x, potential_y : (n,), (m,) float64
+        The certified dual pair (f, g) of ``lower_bound`` (input order): the
+        double c-transform of the run's potential whose bound was the best,
+        feasible over all pairs, Σ a_i f_i + Σ b_j g_j = ``lower_bound``.
     """
 
     plan: sparse.csr_matrix
@@ -125,6 +126,7 @@ class PricedSinkhornResult:
     marginal_error: float
     iterations: int
     diagnostics: dict = field(default_factory=dict)
+    potential_x: np.ndarray | None = None
     potential_y: np.ndarray | None = None
 
 
@@ -235,6 +237,7 @@ def priced_sinkhorn(
         g = problem.coarse.target_potential(problem.y)
         stages = [stage for stage in stages if stage <= max(epsilon, problem.coarse.spread)]
     rounds, levels, iterations, lower = [], [], 0, -np.inf
+    certified = None  # the certificate of the best bound so far
     refinement = "not refined"
     x, y = problem.x, problem.y
     trees = None  # the clouds' k-d trees for local pricing, built when first needed
@@ -282,7 +285,7 @@ def priced_sinkhorn(
             # 10 × pricing_tol: 165.0 against 170.5 after the polish), so where the polished
             # plan misses max_gap, its potentials are certified once more.
             bound = certificate(x, y, a, b, g, True, grouped_columns)
-            lower = max(lower, bound.lower_bound)
+            lower, certified = _best(bound, lower, certified)
             estimate = relative_gap(_normalised_cost(support, values, a), lower)
             rounds[-1].update(lower_bound=lower, estimated_gap=estimate)
             # the certificate's minimisers are the globally least reduced-cost pairs
@@ -312,7 +315,7 @@ def priced_sinkhorn(
                 break
             if relative_gap(upper, lower) > max_gap:
                 bound = certificate(x, y, a, b, g, True, grouped_columns)
-                lower = max(lower, bound.lower_bound)
+                lower, certified = _best(bound, lower, certified)
             rounds[-1].update(lower_bound=lower, upper_bound=upper)
             if relative_gap(upper, lower) <= max_gap:
                 refinement = "within max_gap"
@@ -344,7 +347,8 @@ def priced_sinkhorn(
         epsilon = max(epsilon / 2 ** _halvings(seen, max_gap), smallest)
         stages = [epsilon]
     if refinement == "not converged":  # every other end certified the last potentials
-        lower = max(lower, certificate(x, y, a, b, g, True, grouped_columns).lower_bound)
+        bound = certificate(x, y, a, b, g, True, grouped_columns)
+        lower, certified = _best(bound, lower, certified)
     gap = relative_gap(upper, lower)
     converged = run.error <= tol
     # Pairs priced after the last run (settled at the last ε) are left out: no plan uses them.
@@ -354,8 +358,9 @@ def priced_sinkhorn(
     plan = sparse.csr_matrix(
         (values, (problem.order_x[rows], problem.order_y[columns])), shape=(n, m)
     )
-    potential_y = np.empty(m)
-    potential_y[problem.order_y] = g
+    potential_x, potential_y = np.empty(n), np.empty(m)
+    potential_x[problem.order_x] = certified.potential_x
+    potential_y[problem.order_y] = certified.potential_y
     return PricedSinkhornResult(
         plan,
         float(np.sum(values * costs)),  # no BLAS: see _sinkhorn
@@ -379,8 +384,16 @@ def priced_sinkhorn(
             "upper_bound": upper,
             "optimality_gap": gap,
         },
+        potential_x,
         potential_y,
     )
+
+
+def _best(bound, lower: float, certified):
+    """The better of the certificate ``bound`` and the best so far (``lower``, ``certified``)."""
+    if certified is None or bound.lower_bound > lower:
+        return bound.lower_bound, bound
+    return lower, certified
 
 
 def _global_round(x, y, f, g, bound, slack, support: Support, rounds: list[dict]):

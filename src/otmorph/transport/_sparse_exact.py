@@ -69,15 +69,17 @@ class SparseExactResult:
         Support sizes, non-zeros, POT's result code, and for the squared
         Euclidean cost ``lower_bound`` (the dual bound on the optimum over all
         pairs) and ``optimality_gap`` = (cost − lower_bound) / cost.
-    potential_y : (m,) float64 or None
-        The last solve's dual potential g on Q (input order) that the lower
-        bound is the double c-transform of; None for other costs.
+    potential_x, potential_y : (n,), (m,) float64 or None
+        The certified dual pair (f, g) of ``lower_bound`` (input order): the
+        double c-transform of the last solve's potential on Q, feasible over
+        all pairs, Σ a_i f_i + Σ b_j g_j = ``lower_bound``; None for other costs.
     """
 
     plan: sparse.csr_matrix
     cost: float
     marginal_error: float
     diagnostics: dict = field(default_factory=dict)
+    potential_x: np.ndarray | None = None
     potential_y: np.ndarray | None = None
 
 
@@ -149,9 +151,10 @@ def sparse_network_simplex(
         solved = _solve_on_support(support.rows, support.columns, support.costs, a, b, n, m)
         value, bound = solved.value, None
         if cost == "sqeuclidean":
-            bound = certificate(
+            certified = certificate(
                 problem.x, problem.y, a, b, solved.potential_y, grouped_columns=grouped_columns
-            ).lower_bound
+            )
+            bound = certified.lower_bound
         gap = None if bound is None else relative_gap(value, bound)
         rounds.append({"edges": len(support.rows), "cost": value, "lower_bound": bound, "gap": gap})
         if gap is None or max_gap is None:
@@ -179,10 +182,11 @@ def sparse_network_simplex(
     result = sparse.csr_matrix(
         (values, (problem.order_x[plan_rows], problem.order_y[plan_columns])), shape=(n, m)
     )
-    potential_y = None
+    potential_x = potential_y = None
     if cost == "sqeuclidean":
-        potential_y = np.empty(m)
-        potential_y[problem.order_y] = solved.potential_y
+        potential_x, potential_y = np.empty(n), np.empty(m)
+        potential_x[problem.order_x] = certified.potential_x
+        potential_y[problem.order_y] = certified.potential_y
     return SparseExactResult(
         result,
         value,
@@ -201,6 +205,7 @@ def sparse_network_simplex(
             "first_round_gap": rounds[0]["gap"],
             "refinement": refinement,
         },
+        potential_x,
         potential_y,
     )
 
