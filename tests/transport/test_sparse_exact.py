@@ -85,3 +85,33 @@ def test_bad_input_names_the_parameter(rng):
         sparse_network_simplex(x, y[:, :2])
     with pytest.raises(ValueError, match="positive mass"):
         sparse_network_simplex(x, y, a=np.r_[0.0, np.full(19, 1 / 19)], b=np.full(20, 0.05))
+
+
+def test_support_pairs_join_the_starting_support_in_input_order(rng):
+    from otmorph.transport._cloud_problem import cloud_problem
+
+    x, y = _clouds(rng, 300, 200)
+    plain = cloud_problem(x, y, None, None, 5, True, "sqeuclidean")
+
+    def held(problem):
+        pairs = problem.order_x[problem.support.rows], problem.order_y[problem.support.columns]
+        return set(zip(*pairs, strict=True))
+
+    # pairs the kNN support lacks, and one it holds (kept once)
+    candidates = zip(rng.integers(0, 300, 200), rng.integers(0, 200, 200), strict=True)
+    wanted = [pair for pair in candidates if pair not in held(plain)][:20]
+    wanted.append(next(iter(held(plain))))
+    rows, columns = (np.array(side) for side in zip(*wanted, strict=True))
+    grown = cloud_problem(x, y, None, None, 5, True, "sqeuclidean", support_pairs=(rows, columns))
+    assert held(grown) == held(plain) | set(wanted)
+    assert len(grown.support.rows) == len(plain.support.rows) + 20
+    np.testing.assert_allclose(  # their costs are the points' own
+        grown.support.costs,
+        np.sum((grown.x[grown.support.rows] - grown.y[grown.support.columns]) ** 2, axis=1),
+    )
+    result = sparse_network_simplex(x, y, support_pairs=(rows, columns), max_gap=None)
+    assert result.diagnostics["support_edges"] >= len(plain.support.rows)
+    with pytest.raises(ValueError, match=r"support_pairs: expected rows in \[0, 300\)"):
+        sparse_network_simplex(x, y, support_pairs=(np.array([300]), np.array([0])))
+    with pytest.raises(ValueError, match="support_pairs: expected two index arrays"):
+        sparse_network_simplex(x, y, support_pairs=(np.arange(3), np.arange(2)))

@@ -167,7 +167,8 @@ def transport_matches(
     μ to every crossing pair's squared distance, so the solvers and their
     certificates run unchanged (the certificate queries each group apart:
     ``grouped_columns``); the priced route starts from the groups' best
-    shifted potentials; the better of its bound and theirs is kept; and
+    shifted potentials, on a support holding the pairs the groups' plans use
+    besides its kNN edges; the better of its bound and theirs is kept; and
     where its plan costs no less than the groups' own (its ε, its support),
     those are kept, under that bound. Solved whole it
     costs many times the groups' time at scan sizes (tomato4d days 3 → 5,
@@ -315,7 +316,17 @@ def _solve_crossing(points_p, points_q, problems, alone, price, settings, thread
     x = np.hstack([points_p[source], lift[group_p]])
     y = np.hstack([points_q[target], lift[group_q]])
     start = None if duals is None else duals.start  # the groups' best joint dual
-    record, plan, _ = _solve_cloud(x, y, a, b, settings, threads, len(joint), start)
+    # and the pairs the groups' plans use: the start's tight pairs, which the joint kNN
+    # support (guided by a coarse plan that may cross) need not hold
+    places_p = np.full(len(points_p), -1, dtype=np.int64)
+    places_q = np.full(len(points_q), -1, dtype=np.int64)
+    places_p[source], places_q[target] = np.arange(len(source)), np.arange(len(target))
+    used = [alone[number][0] for number in joint]
+    pairs = (
+        np.concatenate([places_p[piece.source_point] for piece in used]),
+        np.concatenate([places_q[piece.target_point] for piece in used]),
+    )
+    record, plan, _ = _solve_cloud(x, y, a, b, settings, threads, len(joint), start, pairs)
     # the better of the joint solve's bound and the groups'
     lower = record.get("lower_bound")
     if duals is not None and (lower is None or duals.lower_bound > lower):
@@ -505,15 +516,15 @@ def _transported_pairs(points_p, points_q, sources, targets, number) -> PointPai
     )
 
 
-def _solve_cloud(x, y, a, b, settings, threads, grouped_columns=0, start=None):
+def _solve_cloud(x, y, a, b, settings, threads, grouped_columns=0, start=None, pairs=None):
     """One transport between clouds x and y (masses a, b; None: even) by the settings' solver.
 
     Returns its record (solver, cost and the solver's figures, a warning where
     the solve fell short), its plan, (n, m) in units of a's total, and the
     certified dual pair (f, g) of its bound (None for plain Sinkhorn).
     ``grouped_columns``: the last columns' group code, ``start``: potentials
-    (f, g) for the priced route to start from (see
-    :func:`otmorph.transport.priced_sinkhorn`).
+    (f, g) for the priced route to start from, ``pairs``: (rows, columns) the
+    starting support holds (see :func:`otmorph.transport.priced_sinkhorn`).
     """
     solver = resolved_solver(settings, len(x), len(y))
     record = {"solver": solver}
@@ -528,7 +539,14 @@ def _solve_cloud(x, y, a, b, settings, threads, grouped_columns=0, start=None):
     sizes = f"{len(x)} × {len(y)} points"
     if solver == "network_simplex":
         result = sparse_network_simplex(
-            x, y, a, b, max_gap=settings.max_gap, grouped_columns=grouped_columns, **support
+            x,
+            y,
+            a,
+            b,
+            max_gap=settings.max_gap,
+            grouped_columns=grouped_columns,
+            support_pairs=pairs,
+            **support,
         )
         record.update(result.diagnostics)
         record.update(cost=result.cost, marginal_error=result.marginal_error)
@@ -548,6 +566,7 @@ def _solve_cloud(x, y, a, b, settings, threads, grouped_columns=0, start=None):
             epsilon_factor=settings.pricing_epsilon_factor,
             grouped_columns=grouped_columns,
             start=start,
+            support_pairs=pairs,
             **entropic,
             **support,
             # null: the solver's own target (2 %); it always prices

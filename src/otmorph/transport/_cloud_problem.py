@@ -8,7 +8,13 @@ import numpy as np
 
 from otmorph.arrays import checked_points
 from otmorph.transport._coarse_guide import CoarseTransport, coarse_transport
-from otmorph.transport._support import Support, knn_support, morton_order, support_is_feasible
+from otmorph.transport._support import (
+    Support,
+    knn_support,
+    morton_order,
+    support_is_feasible,
+    with_pairs,
+)
 from otmorph.transport._weights import check_weights
 
 GUIDES = ("coarse", "none")
@@ -47,14 +53,25 @@ class CloudProblem:
 
 
 def cloud_problem(
-    x, y, a, b, k, make_feasible, cost, support=None, guide="coarse", coarse_clusters=1000
+    x,
+    y,
+    a,
+    b,
+    k,
+    make_feasible,
+    cost,
+    support=None,
+    guide="coarse",
+    coarse_clusters=1000,
+    support_pairs=None,
 ) -> CloudProblem:
     """Check the inputs and build (or check) the support; see :func:`sparse_sinkhorn`.
 
     ``guide="coarse"`` takes the kNN graphs from P's positions moved by the
     coarse transport (:mod:`otmorph.transport._coarse_guide`, at most
     ``coarse_clusters`` clusters a cloud); ``"none"`` from P itself (the
-    thesis' support).
+    thesis' support). ``support_pairs``: (rows, columns) in input order that
+    the built support holds besides (a warm start's plan).
 
     Raises
     ------
@@ -93,6 +110,23 @@ def cloud_problem(
         support = knn_support(
             x, y, k, a, b, make_feasible=make_feasible, cost=cost, guide=positions
         )
+        if support_pairs is not None:
+            rows, columns = (np.asarray(indices, dtype=np.int64) for indices in support_pairs)
+            if rows.shape != columns.shape or rows.ndim != 1:
+                raise ValueError(
+                    "support_pairs: expected two index arrays of one shape, received "
+                    f"{rows.shape} and {columns.shape}"
+                )
+            if len(rows) and not (
+                0 <= rows.min() and rows.max() < n and 0 <= columns.min() and columns.max() < m
+            ):
+                raise ValueError(
+                    f"support_pairs: expected rows in [0, {n}) and columns in [0, {m})"
+                )
+            # input order → the sorted points' positions
+            where_x, where_y = np.empty(n, dtype=np.int64), np.empty(m, dtype=np.int64)
+            where_x[order_x], where_y[order_y] = np.arange(n), np.arange(m)
+            support = with_pairs(support, where_x[rows], where_y[columns], x, y, cost)
     elif support.shape != (n, m):
         raise ValueError(f"support: expected shape ({n}, {m}), received {support.shape}")
     if support.added_edges == 0:  # not feasible by construction (also a caller's support)

@@ -147,6 +147,7 @@ def priced_sinkhorn(
     coarse_clusters: int = 1000,
     grouped_columns: int = 0,
     start: tuple[np.ndarray, np.ndarray] | None = None,
+    support_pairs: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> PricedSinkhornResult:
     """Squared Euclidean OT between two clouds, priced until the potentials are dual feasible.
 
@@ -196,6 +197,10 @@ def priced_sinkhorn(
         Potentials (f, g) to start from at the final ε, in input order, instead
         of the coarse problem's dual and its ε stages: a solve of nearly this
         problem (the crossing price's groups, each solved alone).
+    support_pairs : ((e,), (e,)) int64, optional
+        Pairs (i, j), input order, that the starting support holds besides its
+        kNN edges: where the solve that gave ``start`` sends its mass, so that
+        the start's tight pairs are there.
     """
     if not (tol > 0 and pricing_tol > 0 and epsilon_factor > 0):
         raise ValueError(
@@ -209,7 +214,9 @@ def priced_sinkhorn(
     if max_iter < 1:
         raise ValueError(f"max_iter: expected ≥ 1, received {max_iter}")
     check_threads(threads)
-    problem = cloud_problem(x, y, a, b, k, True, "sqeuclidean", None, guide, coarse_clusters)
+    problem = cloud_problem(
+        x, y, a, b, k, True, "sqeuclidean", None, guide, coarse_clusters, support_pairs
+    )
     support, a, b = problem.support, problem.a, problem.b
     n, m = support.shape
     positive = support.costs[support.costs > 0]

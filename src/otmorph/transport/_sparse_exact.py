@@ -97,6 +97,7 @@ def sparse_network_simplex(
     max_gap: float | None = 0.02,
     max_rounds: int = MAX_ROUNDS,
     grouped_columns: int = 0,
+    support_pairs: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> SparseExactResult:
     """Exact OT between two point clouds restricted to the kNN support, refined until certified.
 
@@ -131,6 +132,9 @@ def sparse_network_simplex(
         The last this many columns are a group code (few distinct rows): the
         bound's transforms and the pricing query each group apart
         (:func:`otmorph.transport._dual_bound.c_transform`), with the same result.
+    support_pairs : ((e,), (e,)) int64, optional
+        Pairs (i, j), input order, that the built support holds besides its kNN
+        edges (a related solve's plan).
 
     Raises
     ------
@@ -143,7 +147,9 @@ def sparse_network_simplex(
         raise ValueError(f"max_gap: expected ≥ 0 or None, received {max_gap}")
     if max_rounds < 1:
         raise ValueError(f"max_rounds: expected ≥ 1, received {max_rounds}")
-    problem = cloud_problem(x, y, a, b, k, make_feasible, cost, support, guide, coarse_clusters)
+    problem = cloud_problem(
+        x, y, a, b, k, make_feasible, cost, support, guide, coarse_clusters, support_pairs
+    )
     support, a, b = problem.support, problem.a, problem.b
     n, m = support.shape
     rounds = []
