@@ -279,9 +279,10 @@ def test_the_crossing_transport_is_certified_against_the_exact_optimum(rng, solv
 
 @pytest.mark.parametrize("swapped", [True, False])
 def test_the_groups_potentials_give_a_feasible_joint_dual_at_its_best_shifts(rng, swapped):
-    """Shifted by the small points-to-groups transport's duals, the groups' certified pairs
-    are dual feasible for the joint problem over all pairs; their value bounds its optimum,
-    and falls below the groups' own bounds exactly where a crossing pays."""
+    """Shifted (by shortest paths, or where a crossing pays by the small points-to-groups
+    transport's duals), the groups' certified pairs are dual feasible for the joint problem
+    over all pairs; their value bounds its optimum, and is the groups' own bounds where no
+    crossing pays."""
     import ot
 
     points_p, points_q, problems = _wrongly_paired(rng)
@@ -306,8 +307,9 @@ def test_the_groups_potentials_give_a_feasible_joint_dual_at_its_best_shifts(rng
     optimum = ot.emd2(weights, weights, cost, numItermax=10**7)
     assert duals.lower_bound <= optimum * (1 + 1e-9)
     own = sum(0.5 * result[1]["lower_bound"] for result in solved)
-    assert duals.own_bound == pytest.approx(own, rel=1e-12)
-    assert duals.crossing_pays(own) is swapped
+    assert duals.crossing_pays is swapped
+    if not swapped:  # feasible shifts cancel: the groups' own bounds
+        assert duals.lower_bound == pytest.approx(own, rel=1e-12)
     # where the tips cross, the bound falls below the groups' own by nearly what crossing
     # saves (0.198 → optimum 0.020, bound 0.013 on this seed)
     assert optimum - duals.lower_bound <= 0.1 * (own - optimum) + 1e-12

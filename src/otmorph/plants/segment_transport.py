@@ -63,9 +63,9 @@ COVARIANCE_REGULARISATION = 1e-3
 # μ / λ: the price of a unit of mass crossing between matched groups, as a share of the
 # criterion's creation price λ (see transport_matches)
 CROSSING_PRICE = 0.5
-# a joint bound from the groups' potentials this share of the groups' cost below their own
-# bounds is rounding (of the sums over every point), not a crossing that pays
-CROSSING_TOLERANCE = 1e-9
+# group shifts that improve by no more than this share of the largest D_gh have converged
+# (rounding, not a cycle)
+SHIFT_TOLERANCE = 1e-12
 
 
 @dataclass(frozen=True)
@@ -157,12 +157,12 @@ def transport_matches(
 
     Most matchings need no crossing, and that is decided from the groups
     alone: each is solved by itself first, and its certified dual pair,
-    shifted by one constant per group, is a dual of the joint problem; the
-    best shifts come from a small exact transport (:func:`_group_duals`).
-    Where that bound reaches the groups' own, no crossing pays and the
-    groups' plans are the joint problem's solution, certified by their own
-    bounds (the shifts cancel, every group holding the same mass on both
-    sides). Only otherwise is the joint problem solved: the groups enter as extra
+    shifted by one constant per group, is a dual of the joint problem
+    (:func:`_group_duals`). Where shifts keep it feasible, no crossing pays
+    and the groups' plans are the joint problem's solution, certified by
+    their own bounds (the shifts cancel, every group holding the same mass
+    on both sides). Only otherwise is the joint problem solved, from the
+    best shifts (a small exact transport): the groups enter as extra
     coordinates, the group's one-hot vector times √(μ / 2), which add exactly
     μ to every crossing pair's squared distance, so the solvers and their
     certificates run unchanged (the certificate queries each group apart:
@@ -296,7 +296,7 @@ def _solve_crossing(points_p, points_q, problems, alone, price, settings, thread
             price,
         )
         summary["groups_lower_bound"] = duals.lower_bound
-        if not duals.crossing_pays(upper_alone):
+        if not duals.crossing_pays:
             # the groups' plans solve the joint problem, certified by their own bounds
             record = {
                 "route": "groups alone",
@@ -401,70 +401,90 @@ def _groups_alone(alone, alone_records, joint, group_mass, record):
 
 @dataclass(frozen=True)
 class _GroupDuals:
-    """The joint problem's best dual from the groups' own certified pairs.
+    """The joint problem's dual made of the groups' own certified pairs.
 
     Attributes
     ----------
     lower_bound : float
         A lower bound on the joint optimum: the dual value of ``start``.
-    own_bound : float
-        Σ m_g (Σ a f_g + Σ b g_g), the groups' own bounds weighted by their mass; the
-        joint bound reaches it iff no crossing pays against these potentials.
+    crossing_pays : bool
+        Whether the groups' potentials, shifted, cannot be feasible across groups.
     start : ((n,), (m,)) float64
         Joint potentials (F, G), the groups' points concatenated in order, feasible
         for the joint problem.
     """
 
     lower_bound: float
-    own_bound: float
+    crossing_pays: bool
     start: tuple[np.ndarray, np.ndarray]
-
-    def crossing_pays(self, scale: float) -> bool:
-        """Whether the joint bound lies below the groups' own by more than rounding."""
-        return self.lower_bound < self.own_bound - CROSSING_TOLERANCE * abs(scale)
 
 
 def _group_duals(clouds_p, clouds_q, potentials, group_mass, price) -> _GroupDuals:
-    """The best joint dual made of the groups' potentials, each group's shifted by a constant.
+    """The joint dual made of the groups' potentials, each group's shifted by a constant.
 
-    Group g's certified pair (f_g, g_g) is dual feasible within it. Shifted,
-    (F, G) = (min over groups k of α_ik + c_k, g_g − c_g) is feasible for the
-    joint problem, with α_ig = f_i in i's own group and α_ik = μ + min over
-    j in Q_k of |x_i − y_j|² − g_j across (one c-transform each). Its value,
-    Σ_i a_i min_k (α_ik + c_k) − Σ_k m_k c_k + Σ_k m_k mean g_k, is greatest
-    for the shifts that solve the transport from the points of P (masses
-    a_i) to the groups (masses m_k) at cost α: by LP duality c = −v, its
-    dual on the groups, and the bound is its optimum plus Σ m_k mean g_k.
-    Sending every point to its own group reaches the groups' own bounds, so
-    the joint bound falls below them iff a crossing pays against these
-    potentials (a small exact transport, POT's network simplex, |P| × G).
+    Group g's certified pair (f_g, g_g) is dual feasible within it; with α_ig
+    = f_i in i's own group and α_ik = μ + min over j in Q_k of |x_i − y_j|²
+    − g_j across (one c-transform each), the shifted pair (F, G) = (min over
+    groups k of α_ik + c_k, g_g − c_g) is feasible for the joint problem, of
+    value Σ_i a_i min_k (α_ik + c_k) − Σ_k m_k c_k + Σ_k m_k mean g_k.
+
+    Shifts that keep every point in its own group exist iff c_g − c_h ≤
+    D_gh = min over i in g of α_ih − f_i for all g, h: difference
+    constraints, met by shortest paths unless D closes a negative cycle
+    (Bellman–Ford on the G groups). Then no crossing pays, and the value is
+    the groups' own bounds. Otherwise the best shifts solve the transport
+    from the points of P (masses a_i) to the groups (masses m_k) at cost α
+    (LP duality: c = −v, its dual on the groups), exactly, by POT's network
+    simplex on |P| × G. Only there: on tomato4d days 3 → 5 (180k points, 5
+    groups, no crossing paying) that transport took 390 s, where Bellman–Ford
+    decides at once.
     """
     count = len(clouds_p)
     sizes = np.array([len(x) for x in clouds_p])
     costs = np.empty((int(sizes.sum()), count))
     offsets = np.concatenate([[0], np.cumsum(sizes)])
+    least = np.zeros((count, count))
     for source, (x, (f, _)) in enumerate(zip(clouds_p, potentials, strict=True)):
         rows = slice(offsets[source], offsets[source + 1])
         for target in range(count):
-            costs[rows, target] = (
-                f
-                if target == source
-                else price + c_transform(x, clouds_q[target], potentials[target][1], True)
+            if target == source:
+                costs[rows, target] = f
+                continue
+            costs[rows, target] = price + c_transform(
+                x, clouds_q[target], potentials[target][1], True
             )
+            least[source, target] = np.min(costs[rows, target] - f)
     masses = np.repeat(group_mass / sizes, sizes)
-    solved = solve_exact(masses, group_mass, costs)
-    inner, on_groups = solved.potentials
-    means_g = np.array([np.mean(g) for _, g in potentials])
-    own = sum(
-        float(mass * (np.mean(f) + mean_g))
-        for mass, (f, _), mean_g in zip(group_mass, potentials, means_g, strict=True)
-    )
-    outer = np.concatenate([g + shift for (_, g), shift in zip(potentials, on_groups, strict=True)])
-    # the value of (F, G) itself, summed without BLAS like the solvers' bounds
     sizes_q = np.array([len(g) for _, g in potentials])
     masses_q = np.repeat(group_mass / sizes_q, sizes_q)
+    shifts = _feasible_shifts(least)
+    if shifts is not None:  # F = f + c: the shifts cancel in the value
+        inner = np.concatenate(
+            [f + shift for (f, _), shift in zip(potentials, shifts, strict=True)]
+        )
+        crossing = False
+    else:
+        inner, on_groups = solve_exact(masses, group_mass, costs).potentials
+        shifts = -on_groups
+        crossing = True
+    outer = np.concatenate([g - shift for (_, g), shift in zip(potentials, shifts, strict=True)])
+    # the value of (F, G) itself, summed without BLAS like the solvers' bounds
     bound = float(np.sum(masses * inner) + np.sum(masses_q * outer))
-    return _GroupDuals(bound, own, (inner, outer))
+    return _GroupDuals(bound, crossing, (inner, outer))
+
+
+def _feasible_shifts(least: np.ndarray) -> np.ndarray | None:
+    """Shifts c with c_g − c_h ≤ least[g, h] for every g ≠ h, or None where D closes a
+    negative cycle (Bellman–Ford from a virtual source: the constraint is the edge h → g)."""
+    count = len(least)
+    shifts = np.zeros(count)
+    slack = SHIFT_TOLERANCE * max(float(np.max(np.abs(least))), 1e-300)
+    for _ in range(count + 1):
+        relaxed = np.minimum(shifts, np.min(shifts[:, None] + least.T, axis=0))
+        if not np.any(relaxed < shifts - slack):
+            return shifts
+        shifts = relaxed
+    return None
 
 
 def _solve_one(points_p, points_q, problem: MatchProblem, settings, number, threads, prealign):
