@@ -314,18 +314,16 @@ def _grouped_neighbours(points, others, potential, count, detrend, grouped_colum
             # where the count least are known, only values not above the last can enter
             below = None if own_first else values[queried, -1] - lift
             found_values, found = trees[index].least(points[queried, :lead], width, below)
-            block_values = np.full((len(points), width), np.inf)
-            block = np.zeros((len(points), width), dtype=np.int64)
-            block_values[queried] = found_values + lift[:, None]
-            block[queried] = members[index][np.minimum(found, len(members[index]) - 1)]
-            block_ranks = np.broadcast_to(index * count + np.arange(width), block.shape)
-            values = np.hstack([values, block_values])
-            candidates = np.hstack([candidates, block])
-            ranks = np.hstack([ranks, block_ranks])
-            keep = np.lexsort((ranks, values), axis=1)[:, :count]
-            values = np.take_along_axis(values, keep, axis=1)
-            candidates = np.take_along_axis(candidates, keep, axis=1)
-            ranks = np.take_along_axis(ranks, keep, axis=1)
+            found = members[index][np.minimum(found, len(members[index]) - 1)]
+            found_ranks = np.broadcast_to(index * count + np.arange(width), found.shape)
+            # the queried points' count least among what they held and what was found
+            merged_values = np.hstack([values[queried], found_values + lift[:, None]])
+            merged = np.hstack([candidates[queried], found])
+            merged_ranks = np.hstack([ranks[queried], found_ranks])
+            keep = np.lexsort((merged_ranks, merged_values), axis=1)[:, :count]
+            values[queried] = np.take_along_axis(merged_values, keep, axis=1)
+            candidates[queried] = np.take_along_axis(merged, keep, axis=1)
+            ranks[queried] = np.take_along_axis(merged_ranks, keep, axis=1)
     return candidates
 
 

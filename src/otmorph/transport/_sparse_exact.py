@@ -115,8 +115,8 @@ def sparse_network_simplex(
         Augment the support so a plan exists (default); else check it and raise.
     cost : {"sqeuclidean", "euclidean"}
     support : Support, optional
-        A prebuilt support (then ``k``, ``make_feasible``, ``cost``, ``guide`` and
-        ``coarse_clusters`` are unused).
+        A prebuilt support (then ``k``, ``make_feasible``, ``cost``, ``guide``,
+        ``coarse_clusters`` and ``support_pairs`` are unused).
     guide : {"coarse", "none"}
         Take the kNN graphs from P moved by the coarse transport (default) or
         from P itself (the thesis' support); see :mod:`otmorph.transport._coarse_guide`.
