@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 
 from otmorph.plants.segment_transport import (
+    SHIFT_SAMPLE,
     MatchProblem,
     TransportSettings,
+    _best_group_shifts,
     _group_duals,
     _solve_one,
     transport_matches,
@@ -313,6 +315,33 @@ def test_the_groups_potentials_give_a_feasible_joint_dual_at_its_best_shifts(rng
     # where the tips cross, the bound falls below the groups' own by nearly what crossing
     # saves (0.198 → optimum 0.020, bound 0.013 on this seed)
     assert optimum - duals.lower_bound <= 0.1 * (own - optimum) + 1e-12
+
+
+def _shift_value(costs, masses, group_mass, shifts):
+    return np.sum(masses * np.min(costs + shifts, axis=1)) - np.sum(group_mass * shifts)
+
+
+@pytest.mark.parametrize("points, groups", [(900, 3), (4 * SHIFT_SAMPLE, 4)])
+def test_the_best_group_shifts_come_near_the_exact_points_to_groups_dual(rng, points, groups):
+    """Found on a stride of P, the shifts' value is at most the exact maximum (the
+    points-to-groups transport's optimum) and, on this seeded problem, within 1e-3 of
+    it; with P no larger than the sample it is the exact maximum."""
+    from otmorph.transport import solve_exact
+
+    own = rng.integers(0, groups, points)
+    costs = 5.0 + 3.0 * rng.random((points, groups))
+    costs[np.arange(points), own] = rng.random(points)
+    masses = rng.random(points)
+    masses /= masses.sum()
+    group_mass = 0.5 * np.bincount(own, masses, groups) + 0.5 * rng.dirichlet(np.ones(groups))
+    exact = solve_exact(masses, group_mass, costs).value
+    value = _shift_value(costs, masses, group_mass, _best_group_shifts(costs, masses, group_mass))
+    assert value <= exact * (1 + 1e-12)
+    if points <= SHIFT_SAMPLE:
+        assert value == pytest.approx(exact, rel=1e-12)
+    else:
+        assert value >= exact - 1e-3 * abs(exact)
+        assert value < exact  # the sample is not the whole: a real, if small, loss
 
 
 def test_a_huge_crossing_price_is_the_segment_wise_transport(rng):
