@@ -477,10 +477,12 @@ def _best_group_shifts(costs: np.ndarray, masses: np.ndarray, group_mass: np.nda
 
     The maximum is the transport from the points of P (masses a) to the groups
     (masses m) at cost α, by LP duality c = −v (v its dual on the groups).
-    Solved exactly over all of P it took 390 s on 180k points and 5 groups
-    (POT's network simplex on |P| × G), so it is solved on an even stride of
-    at most ``SHIFT_SAMPLE`` points (masses renormalised): 0.02 s, and on
-    seeded 50k × 5 problems a value within 5e-4 of the exact one.
+    Solved exactly over all of P (POT's network simplex on |P| × G) it took
+    17–24 s on tomato4d's 50k-point scans (3 groups) and 390 s on 180k points
+    and 5 groups, so it is solved on an even stride of at most
+    ``SHIFT_SAMPLE`` points (masses renormalised): 0.3–0.5 s there, the
+    shifted duals' value within 7e-6 of the exact one
+    (``benchmarks/group_shifts.py``).
 
     Parameters
     ----------
@@ -490,6 +492,11 @@ def _best_group_shifts(costs: np.ndarray, masses: np.ndarray, group_mass: np.nda
         a, summing to 1.
     group_mass : (G,) float64
         m, summing to 1.
+
+    Returns
+    -------
+    (G,) float64
+        c, in the units of α.
     """
     stride = max(1, -(-len(costs) // SHIFT_SAMPLE))
     rows = np.arange(0, len(costs), stride)
