@@ -94,6 +94,17 @@ def cloud_problem(
     if (a == 0).any() or (b == 0).any():
         raise ValueError("a, b: every point needs a positive mass on the sparse support")
     b = b * (a.sum() / b.sum())
+    if support is None and support_pairs is not None:  # checked before the support is built
+        rows, columns = (np.asarray(indices, dtype=np.int64) for indices in support_pairs)
+        if rows.shape != columns.shape or rows.ndim != 1:
+            raise ValueError(
+                "support_pairs: expected two index arrays of one shape, received "
+                f"{rows.shape} and {columns.shape}"
+            )
+        if len(rows) and not (
+            0 <= rows.min() and rows.max() < n and 0 <= columns.min() and columns.max() < m
+        ):
+            raise ValueError(f"support_pairs: expected rows in [0, {n}) and columns in [0, {m})")
     # Points sorted along one Z-order curve make the sparse reductions cache friendly
     # (measured 2.2× at 330k points); solvers map the plan back to the input order.
     order_x, order_y = np.arange(n), np.arange(m)
@@ -111,18 +122,6 @@ def cloud_problem(
             x, y, k, a, b, make_feasible=make_feasible, cost=cost, guide=positions
         )
         if support_pairs is not None:
-            rows, columns = (np.asarray(indices, dtype=np.int64) for indices in support_pairs)
-            if rows.shape != columns.shape or rows.ndim != 1:
-                raise ValueError(
-                    "support_pairs: expected two index arrays of one shape, received "
-                    f"{rows.shape} and {columns.shape}"
-                )
-            if len(rows) and not (
-                0 <= rows.min() and rows.max() < n and 0 <= columns.min() and columns.max() < m
-            ):
-                raise ValueError(
-                    f"support_pairs: expected rows in [0, {n}) and columns in [0, {m})"
-                )
             # input order → the sorted points' positions
             where_x, where_y = np.empty(n, dtype=np.int64), np.empty(m, dtype=np.int64)
             where_x[order_x], where_y[order_y] = np.arange(n), np.arange(m)
