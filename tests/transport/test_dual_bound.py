@@ -5,7 +5,7 @@ import ot
 import pytest
 from scipy.spatial.distance import cdist
 
-from otmorph.transport import squared_euclidean_lower_bound
+from otmorph.transport import _dual_bound, squared_euclidean_lower_bound
 from otmorph.transport._dual_bound import _lifted_neighbours, c_transform, certificate
 
 
@@ -100,3 +100,51 @@ def test_a_point_s_own_group_first_prunes_the_others_and_keeps_the_minima(rng, d
     least = np.sort(reduced, axis=1)[:, :count]
     np.testing.assert_allclose(np.take_along_axis(reduced, found, 1), least, atol=1e-12 * scale)
     assert (np.diff(np.take_along_axis(reduced, found, 1), axis=1) >= -1e-12 * scale).all()
+
+
+@pytest.mark.parametrize("detrend", [False, True])
+@pytest.mark.parametrize("count", [1, 4])
+def test_spatial_blocks_give_the_least_reduced_costs_of_one_tree(rng, monkeypatch, detrend, count):
+    # a transport-like potential (a bent map: no one quadratic trend fits it) over others in
+    # blocks of at most 37 points, one block smaller than count, queries beyond every block
+    others = np.vstack([rng.normal(size=(600, 3)) * [40.0, 10.0, 5.0], [[0.0, 0.0, 0.0]] * 2])
+    points = rng.normal(size=(400, 3)) * [50.0, 14.0, 8.0] + 3.0
+    potential = 0.4 * np.sum(others**2, axis=1) + 30.0 * np.sin(others[:, 0] / 15.0) * others[:, 1]
+    potential += rng.normal(0, 5.0, len(others))
+    reduced = cdist(points, others, "sqeuclidean") - potential[None, :]
+    scale = np.abs(reduced).max()
+    monkeypatch.setattr(_dual_bound, "BLOCK_POINTS", 37)
+    blocked = _dual_bound.lifted_tree(others, potential, detrend)
+    assert isinstance(blocked, _dual_bound._BlockedLiftedTree)
+    sizes = sorted(len(block) for block in blocked.blocks)
+    assert sizes[-1] <= 37 and sum(sizes) == len(others)
+    assert np.array_equal(np.sort(np.concatenate(blocked.blocks)), np.arange(len(others)))
+    found = _lifted_neighbours(points, others, potential, count, detrend)
+    least = np.sort(reduced, axis=1)[:, :count]
+    np.testing.assert_allclose(np.take_along_axis(reduced, found, 1), least, atol=1e-12 * scale)
+    values = c_transform(points, others, potential, detrend)
+    np.testing.assert_allclose(values, reduced.min(axis=1), atol=1e-12 * scale)
+    # with a bound below: the values not above it are found, the rest may be missing
+    below = np.median(reduced, axis=1) - 0.9 * (np.median(reduced, axis=1) - reduced.min(axis=1))
+    values, nearest = blocked.least(points, count, below)
+    sure = least <= below[:, None]
+    np.testing.assert_allclose(values[sure], least[sure], atol=1e-12 * scale)
+    hit = nearest < len(others)
+    np.testing.assert_allclose(
+        values[hit], np.take_along_axis(reduced, np.where(hit, nearest, 0), 1)[hit],
+        atol=1e-12 * scale,
+    )  # fmt: skip
+
+
+def test_blocks_and_one_tree_give_the_same_bound_on_a_grouped_problem(rng, monkeypatch):
+    groups_p, groups_q = rng.integers(0, 3, 500), rng.integers(0, 3, 700)
+    lift = 2.0 * np.eye(3)
+    x = np.hstack([rng.normal(size=(500, 3)) * 10.0, lift[groups_p]])
+    y = np.hstack([rng.normal(size=(700, 3)) * 12.0 + 1.0, lift[groups_q]])
+    a, b = np.full(500, 1 / 500), np.full(700, 1 / 700)
+    potential = 0.2 * np.sum(y[:, :3] ** 2, axis=1) + rng.normal(0, 2.0, 700) + 9.0 * groups_q
+    whole = certificate(x, y, a, b, potential, True, grouped_columns=3).lower_bound
+    monkeypatch.setattr(_dual_bound, "BLOCK_POINTS", 50)
+    blocked = certificate(x, y, a, b, potential, True, grouped_columns=3).lower_bound
+    assert blocked == pytest.approx(whole, rel=1e-12)
+    assert blocked <= ot.emd2(a, b, cdist(x, y, "sqeuclidean")) * (1 + 1e-12)

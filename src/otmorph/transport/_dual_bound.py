@@ -199,7 +199,14 @@ def _lifted_neighbours(points, others, potential, count, detrend=False, grouped_
     if grouped_columns:
         return _grouped_neighbours(points, others, potential, count, detrend, grouped_columns)
     count = min(count, len(others))
-    return _LiftedTree(others, potential, detrend).nearest(points, count)
+    return lifted_tree(others, potential, detrend).nearest(points, count)
+
+
+def lifted_tree(others, potential, detrend):
+    """A :class:`_LiftedTree` over ``others``, or one per spatial block where they are many."""
+    if len(others) <= BLOCK_POINTS:
+        return _LiftedTree(others, potential, detrend)
+    return _BlockedLiftedTree(others, potential, detrend)
 
 
 class _LiftedTree:
@@ -298,7 +305,7 @@ def _grouped_neighbours(points, others, potential, count, detrend, grouped_colum
     matches = np.all(points[:, None, lead:] == codes[None, :, :], axis=2)
     # a point without a group of its own is queried in full against the first
     own = np.where(matches.any(axis=1), np.argmax(matches, axis=1), 0)
-    trees = [_LiftedTree(others[chosen, :lead], potential[chosen], detrend) for chosen in members]
+    trees = [lifted_tree(others[chosen, :lead], potential[chosen], detrend) for chosen in members]
     # the count least so far per point, with their rank in the order one query of every
     # group would list them (group, then the tree's order): ties resolve as there
     values = np.full((len(points), count), np.inf)
@@ -316,15 +323,138 @@ def _grouped_neighbours(points, others, potential, count, detrend, grouped_colum
             found_values, found = trees[index].least(points[queried, :lead], width, below)
             found = members[index][np.minimum(found, len(members[index]) - 1)]
             found_ranks = np.broadcast_to(index * count + np.arange(width), found.shape)
-            # the queried points' count least among what they held and what was found
-            merged_values = np.hstack([values[queried], found_values + lift[:, None]])
-            merged = np.hstack([candidates[queried], found])
-            merged_ranks = np.hstack([ranks[queried], found_ranks])
-            keep = np.lexsort((merged_ranks, merged_values), axis=1)[:, :count]
-            values[queried] = np.take_along_axis(merged_values, keep, axis=1)
-            candidates[queried] = np.take_along_axis(merged, keep, axis=1)
-            ranks[queried] = np.take_along_axis(merged_ranks, keep, axis=1)
+            _merge_least(
+                values, candidates, ranks, queried, found_values + lift[:, None], found, found_ranks
+            )
     return candidates
+
+
+def _merge_least(values, candidates, ranks, queried, found_values, found, found_ranks):
+    """Keep, in place, the queried rows' least among what they held and what was found.
+
+    ``values``, ``candidates``, ``ranks``: (n, count), the least so far, their
+    indices and their rank in one fixed order of the others (ties resolve by
+    it); the found arrays: (len(queried), w).
+    """
+    count = values.shape[1]
+    merged_values = np.hstack([values[queried], found_values])
+    merged = np.hstack([candidates[queried], found])
+    merged_ranks = np.hstack([ranks[queried], found_ranks])
+    keep = np.lexsort((merged_ranks, merged_values), axis=1)[:, :count]
+    values[queried] = np.take_along_axis(merged_values, keep, axis=1)
+    candidates[queried] = np.take_along_axis(merged, keep, axis=1)
+    ranks[queried] = np.take_along_axis(merged_ranks, keep, axis=1)
+
+
+# others beyond this many are split into spatial blocks of at most this many points
+BLOCK_POINTS = 16384
+SAMPLE_PER_BLOCK = 64
+
+
+class _BlockedLiftedTree:
+    """:class:`_LiftedTree`'s queries over many others, by spatial blocks lifted each on its own.
+
+    One lifted tree slows down as the potential spreads against the points'
+    spacing: its query ball holds more points. A transport's potential is
+    far closer to a quadratic (a scaling and a shift) over a small region
+    than over a whole cloud, so each block of at most ``BLOCK_POINTS`` nearby
+    others takes its own trend (``detrend``) and its own lift. A point first
+    queries the block of its least representative (``SAMPLE_PER_BLOCK`` evenly
+    taken from every block, in one lifted tree), under that representative's
+    value, then only the blocks whose box can still hold a value below its
+    ``count`` least: per block, |p − o|² − potential_o = s (|o − q|² − r_o) +
+    |p|² − s |q|² (the trend's scale s, query q and residual r ≤ top, see
+    :func:`_without_quadratic_trend`), so s (dist²(q, box) − top) + |p|² −
+    s |q|² bounds the block from below. The same least values as one tree
+    (ties may resolve to another index). Measured, one certificate (two
+    transforms), medians of 3 on 2 cores: the synthetic large pair's 29k ×
+    88k stem problem 4.2 → 2.3 s; tomato4d days 1 → 5's joint problem (50k ×
+    261k points, three groups) 17.4 → 13.8 s. There the 148k day-5 points
+    queried against 21k day-1 points gain nothing: their block bounds prune
+    little. Blocks of 8,192 points measured about the same.
+    """
+
+    def __init__(self, others, potential, detrend):
+        self.others = others
+        self.blocks = _spatial_blocks(others, BLOCK_POINTS)
+        self.trees = [
+            _LiftedTree(others[block], potential[block], detrend) for block in self.blocks
+        ]
+        self.block_of = np.empty(len(others), dtype=np.int64)
+        for index, block in enumerate(self.blocks):
+            self.block_of[block] = index
+        # a few of every block's others, evenly taken, in one lifted tree
+        self.sample = np.concatenate(
+            [block[:: max(1, len(block) // SAMPLE_PER_BLOCK)] for block in self.blocks]
+        )
+        self.sample_tree = _LiftedTree(others[self.sample], potential[self.sample], detrend)
+        self.low = np.array([others[block].min(axis=0) for block in self.blocks])
+        self.high = np.array([others[block].max(axis=0) for block in self.blocks])
+
+    def nearest(self, points, count):
+        """(len(points), count) indices of the least reduced costs."""
+        return self.least(points, count)[1]
+
+    def least(self, points, count, below=None):
+        """(len(points), count) least reduced costs and indices, as :meth:`_LiftedTree.least`."""
+        count = min(count, len(self.others))
+        values = np.full((len(points), count), np.inf)
+        nearest = np.full((len(points), count), len(self.others), dtype=np.int64)
+        ranks = np.full((len(points), count), np.iinfo(np.int64).max)
+        # the block of the least representative first, under that value (count 1) or none
+        sample_values, nearest_sample = self.sample_tree.least(points, 1)
+        home = self.block_of[self.sample[nearest_sample[:, 0]]]
+        first = sample_values[:, 0] if count == 1 else np.full(len(points), np.inf)
+        if below is not None:
+            first = np.minimum(first, below)
+        blocks = range(len(self.blocks))
+        lower = np.column_stack([self._lower_bound(points, block) for block in blocks])
+        for home_first in (True, False):
+            for index, (block, tree) in enumerate(zip(self.blocks, self.trees, strict=True)):
+                if home_first:
+                    queried = np.flatnonzero(home == index)
+                    limit = first[queried]
+                else:
+                    limit = values[:, -1] if below is None else np.minimum(values[:, -1], below)
+                    queried = np.flatnonzero((home != index) & (lower[:, index] <= limit))
+                    limit = limit[queried]
+                if len(queried) == 0:
+                    continue
+                width = min(count, len(block))
+                found_values, found = tree.least(points[queried], width, limit)
+                hit = found < len(block)
+                found = np.where(hit, block[np.minimum(found, len(block) - 1)], len(self.others))
+                found_ranks = np.where(hit, found, np.iinfo(np.int64).max)
+                _merge_least(values, nearest, ranks, queried, found_values, found, found_ranks)
+        return values, nearest
+
+    def _lower_bound(self, points, index):
+        """(len(points),) a lower bound on the reduced costs of block ``index``'s others."""
+        tree = self.trees[index]
+        queries = (points + tree.shift) / tree.scale
+        low, high = self.low[index], self.high[index]
+        outside = np.maximum(low - queries, 0) + np.maximum(queries - high, 0)
+        squared, inner = np.sum(points**2, axis=1), tree.scale * np.sum(queries**2, axis=1)
+        lower = tree.scale * (np.sum(outside**2, axis=1) - tree.top) + squared - inner
+        # rounding: lowered by a share of its terms' size
+        return lower - _PRUNING_MARGIN * (squared + inner + tree.scale * abs(tree.top))
+
+
+def _spatial_blocks(points, size):
+    """Index sets of ``points`` in blocks of at most ``size``, halved at the median of the
+    widest axis (a k-d split, stable, so the blocks do not depend on anything else)."""
+    pending, blocks = [np.arange(len(points))], []
+    while pending:
+        members = pending.pop()
+        if len(members) <= size:
+            blocks.append(members)
+            continue
+        chosen = points[members]
+        axis = int(np.argmax(np.ptp(chosen, axis=0)))
+        order = members[np.argsort(chosen[:, axis], kind="stable")]
+        half = len(order) // 2
+        pending.extend([order[half:], order[:half]])
+    return [np.sort(block) for block in blocks]
 
 
 # the trend's curvature at most: queries are scaled by 1 / (1 − α), a growth of up to 10×
