@@ -10,7 +10,9 @@ support holds an optimal plan.
 For the squared Euclidean cost the minimum over all of Q is one nearest
 neighbour query in a lifted space: |x − y_j|² − g_j = |(x, 0) − (y_j,
 √(G − g_j))|² − G with G = max g, so each transform costs one k-d tree
-(scipy's cKDTree) and the bound stays linear in memory.
+(scipy's cKDTree) and the bound stays linear in memory. Over many points
+the tree is one per spatial block (:class:`_BlockedLiftedTree`), each
+fitted to its own part of the potential.
 """
 
 from __future__ import annotations
