@@ -272,8 +272,12 @@ class _LiftedTree:
             values[chunk] = np.where(hit, found_values, np.inf)
         return values, nearest
 
+    def moved(self, points):
+        """The queries q = (p + t) / s of ``points`` in the others' frame, before the lift."""
+        return (points + self.shift) / self.scale
+
     def _queries(self, points):
-        return np.column_stack([(points + self.shift) / self.scale, np.zeros(len(points))])
+        return np.column_stack([self.moved(points), np.zeros(len(points))])
 
     def _values(self, points, nearest):
         return (
@@ -409,8 +413,9 @@ class _BlockedLiftedTree:
         first = sample_values[:, 0] if count == 1 else np.full(len(points), np.inf)
         if below is not None:
             first = np.minimum(first, below)
+        squared = np.sum(points**2, axis=1)
         blocks = range(len(self.blocks))
-        lower = np.column_stack([self._lower_bound(points, block) for block in blocks])
+        lower = np.column_stack([self._lower_bound(points, squared, block) for block in blocks])
         for home_first in (True, False):
             for index, (block, tree) in enumerate(zip(self.blocks, self.trees, strict=True)):
                 if home_first:
@@ -430,13 +435,14 @@ class _BlockedLiftedTree:
                 _merge_least(values, nearest, ranks, queried, found_values, found, found_ranks)
         return values, nearest
 
-    def _lower_bound(self, points, index):
-        """(len(points),) a lower bound on the reduced costs of block ``index``'s others."""
+    def _lower_bound(self, points, squared, index):
+        """(len(points),) a lower bound on the reduced costs of block ``index``'s others
+        (``squared``: the points' |p|²)."""
         tree = self.trees[index]
-        queries = (points + tree.shift) / tree.scale
+        queries = tree.moved(points)
         low, high = self.low[index], self.high[index]
         outside = np.maximum(low - queries, 0) + np.maximum(queries - high, 0)
-        squared, inner = np.sum(points**2, axis=1), tree.scale * np.sum(queries**2, axis=1)
+        inner = tree.scale * np.sum(queries**2, axis=1)
         lower = tree.scale * (np.sum(outside**2, axis=1) - tree.top) + squared - inner
         # rounding: lowered by a share of its terms' size
         return lower - _PRUNING_MARGIN * (squared + inner + tree.scale * abs(tree.top))
