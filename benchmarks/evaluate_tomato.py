@@ -22,7 +22,6 @@ import numpy as np
 import yaml
 
 from otmorph.plants.evaluate import nearest_distances
-from otmorph.plants.interpolate import PointPairs, interpolate
 
 ROOT = Path(__file__).resolve().parents[1]
 TOMATO = ROOT.parent / "shared" / "data" / "tomato4d"
@@ -55,24 +54,38 @@ def _matches(results: Path, source: int, target: int) -> str:
     return "; ".join(parts)
 
 
-def _day_three(results: Path, evaluation: dict) -> list[str]:
-    """Where the segment-wise reconstruction of day 3 misses, and what the real scans score."""
-    scale = evaluation["unit_cube_scale"]
-    clouds = [np.load(results / f"segment/scan_{i:03d}.npz")["points"] for i in range(len(SCANS))]
-    segments = np.load(results / "segment/scan_002.npz")["segments"]
-    pairs = PointPairs.from_arrays(dict(np.load(results / "transport/001_003.npz")))
-    reconstruction = interpolate(pairs, 0.5)
-    backward = nearest_distances(clouds[2], reconstruction) * scale
+def _by_match(results: Path, evaluation: dict) -> list[str]:
+    """Where each reconstruction differs from the baseline (the artifact's ``by_match``), and
+    what the real scans score as a 'reconstruction' of day 3."""
     lines = [
-        "Day 3 from days 1 and 5, segment-wise, scan → reconstruction by day-3 segment "
-        "(mean; share of the scan's points):",
+        "Where segment-wise and baseline differ, by match of the pair's transport (regions of "
+        "the segment-wise points; means, unit cube; share: the region's part of the "
+        "difference of the overall means, segment-wise minus baseline):",
         "",
+        "| day | match | points segment-wise / baseline | reconstruction → scan | share | "
+        "scan points | scan → reconstruction | share |",
+        "|---:|---:|---|---|---:|---:|---|---:|",
     ]
-    for segment in range(segments.max() + 1):
-        inside = segments == segment
-        lines.append(
-            f"- segment {segment}: {backward[inside].mean():.4f} ({100 * inside.mean():.0f} %)"
-        )
+
+    def pair(figures):
+        return " / ".join("—" if figures[k] is None else f"{figures[k]:.4f}" for k in
+                          ("segmentwise", "baseline"))  # fmt: skip
+
+    for record in evaluation["reconstructions"]:
+        for entry in record["by_match"]:
+            forward, backward = (
+                entry["reconstruction_to_reference"],
+                entry["reference_to_reconstruction"],
+            )
+            counts = forward["points"]
+            lines.append(
+                f"| {SCANS[record['scan']][1]:g} | {entry['match']} | "
+                f"{counts['segmentwise']} / {counts['baseline']} | {pair(forward)} | "
+                f"{forward['difference']:+.4f} | {backward['points']} | {pair(backward)} | "
+                f"{backward['difference']:+.4f} |"
+            )
+    clouds = [np.load(results / f"segment/scan_{i:03d}.npz")["points"] for i in range(len(SCANS))]
+    scale = evaluation["unit_cube_scale"]
     lines += ["", "The real scans as a 'reconstruction' of day 3 (mean, both ways):", ""]
     for name, cloud in (("day 1", clouds[1]), ("day 5", clouds[3])):
         forward = nearest_distances(cloud, clouds[2]).mean() * scale
@@ -203,7 +216,7 @@ def main() -> None:
         f"(evaluate {_seconds(logs / 'evaluate.log'):.1f} s; thesis, Komatsuna: mean 0.001728, "
         "std 0.001130, max 0.00788).",
     ]
-    lines += ["", *_day_three(results, evaluation)]
+    lines += ["", *_by_match(results, evaluation)]
     text = "\n".join(lines) + "\n"
     (WORK / "evaluation.md").write_text(text, encoding="utf-8")
     print(text)

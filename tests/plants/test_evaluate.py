@@ -48,3 +48,38 @@ def test_the_global_baseline_moves_every_point_and_pairs_a_translation_with_itse
         global_exact_pairs(points_p, points_q, count=0)
     with pytest.raises(ValueError, match="points_q"):
         global_exact_pairs(points_p, points_q[:, :2], count=10)
+
+
+def test_differences_by_match_sum_to_the_difference_and_find_the_match_that_is_off(rng):
+    from otmorph.plants.evaluate import differences_by_match, nearest_neighbour_statistics
+
+    # two organs 10 apart; the segment-wise reconstruction has organ 1 (match 4) off by 0.5,
+    # the baseline has both in place but organ 0 (match 2) off by 0.2
+    organ = rng.normal(size=(300, 3)) * 0.3
+    apart, off, slightly_off = np.array([[10.0, 0, 0], [10.0, 0.5, 0], [0, 0.2, 0]])
+    reference = np.concatenate([organ, organ + apart])
+    segmentwise = np.concatenate([organ[:250], organ[50:] + off])
+    matches = np.repeat([2, 4], [250, 250])
+    baseline = np.concatenate([organ + slightly_off, organ[::2] + apart])
+    found = differences_by_match(segmentwise, matches, baseline, reference, scale=0.5)
+    assert [entry["match"] for entry in found] == [2, 4]
+    overall = {
+        name: nearest_neighbour_statistics(cloud, reference, 0.5)
+        for name, cloud in (("segmentwise", segmentwise), ("baseline", baseline))
+    }
+    for distance in ("reconstruction_to_reference", "reference_to_reconstruction"):
+        total = sum(entry[distance]["difference"] for entry in found)
+        expected = overall["segmentwise"][distance]["mean"] - overall["baseline"][distance]["mean"]
+        assert total == pytest.approx(expected, abs=1e-12)
+    organ_0, organ_1 = found
+    assert organ_0["reconstruction_to_reference"]["points"] == {"segmentwise": 250, "baseline": 300}
+    assert organ_1["reconstruction_to_reference"]["points"] == {"segmentwise": 250, "baseline": 150}
+    assert organ_0["reference_to_reconstruction"]["points"] == 300
+    # match 4 is where the segment-wise reconstruction loses, match 2 where it wins
+    for distance in ("reconstruction_to_reference", "reference_to_reconstruction"):
+        assert organ_1[distance]["difference"] > 0 > organ_0[distance]["difference"]
+        assert organ_1[distance]["segmentwise"] > organ_1[distance]["baseline"]
+    with pytest.raises(ValueError, match="matches"):
+        differences_by_match(segmentwise, matches[:3], baseline, reference)
+    with pytest.raises(ValueError, match="scale"):
+        differences_by_match(segmentwise, matches, baseline, reference, scale=0)

@@ -473,6 +473,14 @@ def test_evaluation_is_written_for_every_sequence(default_run):
             for method in ("segmentwise", "baseline"):
                 for statistics in record[method].values():
                     assert 0 <= statistics["mean"] <= statistics["max"] < 1  # unit cube
+            # the matches' shares of the difference add up to it, each distance
+            for distance in ("reconstruction_to_reference", "reference_to_reconstruction"):
+                shares = sum(entry[distance]["difference"] for entry in record["by_match"])
+                difference = record["segmentwise"][distance]["mean"]
+                difference -= record["baseline"][distance]["mean"]
+                assert shares == pytest.approx(difference, abs=1e-9)
+            regions = [entry["reference_to_reconstruction"] for entry in record["by_match"]]
+            assert sum(region["points"] for region in regions) == record["points"]["scan"]
             # against the generator's noise-free points, the scan itself is closest
             exact = record["exact_surface"]
             scan_error = exact["scan"]["reconstruction_to_reference"]["mean"]

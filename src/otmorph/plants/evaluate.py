@@ -156,3 +156,127 @@ def _summary(distances: np.ndarray) -> dict[str, float]:
         "std": float(distances.std()),
         "max": float(distances.max()),
     }
+
+
+def differences_by_match(
+    segmentwise: np.ndarray,
+    matches: np.ndarray,
+    baseline: np.ndarray,
+    reference: np.ndarray,
+    scale: float = 1.0,
+) -> list[dict]:
+    """Where a segment-wise reconstruction is nearer the reference than a baseline, by match.
+
+    Every point is put in the region of one match: a segment-wise point in
+    its own, a baseline or reference point in that of its nearest
+    segment-wise point. Per match, the mean nearest-neighbour distances of
+    both reconstructions within the region, and each region's share of the
+    difference of the overall means (segment-wise minus baseline), so that
+    the shares sum to it over the matches:
+
+    * reconstruction → reference: n_s/N_s · mean_s − n_b/N_b · mean_b (n: the
+      region's points of that reconstruction, N: all of them), which also
+      moves with how many points each reconstruction puts there;
+    * reference → reconstruction: n_r/N_r · (mean_s − mean_b) over the
+      region's reference points.
+
+    A region where both means are alike but far is motion neither follows
+    (e.g. a leaf that turns); one where only the segment-wise mean is far is
+    that match's correspondence.
+
+    Parameters
+    ----------
+    segmentwise : (k, 3) float64
+        The segment-wise reconstruction.
+    matches : (k,) int
+        The match of each of its points (as the point pairs carry it).
+    baseline : (k2, 3) float64
+    reference : (n, 3) float64
+        The scan (or truth) reconstructed.
+    scale : float
+        > 0, the factor into the unit cube.
+
+    Returns
+    -------
+    list of dict
+        In match order, one per match holding points: ``match``,
+        ``reconstruction_to_reference`` and ``reference_to_reconstruction``,
+        each ``{"points", "segmentwise", "baseline", "difference"}`` (points: of
+        each reconstruction, or of the reference, in the region; means in the
+        unit cube, None where a region holds none of those points).
+    """
+    segmentwise = checked_points(segmentwise, "segmentwise")
+    baseline = checked_points(baseline, "baseline")
+    reference = checked_points(reference, "reference")
+    matches = np.asarray(matches)
+    if matches.shape != (len(segmentwise),):
+        raise ValueError(
+            f"matches: expected shape ({len(segmentwise)},) like segmentwise, received "
+            f"{matches.shape}"
+        )
+    if not scale > 0:
+        raise ValueError(f"scale: expected > 0, received {scale}")
+    numbers, own = np.unique(matches, return_inverse=True)
+    regions = np.arange(len(numbers))
+    tree = cKDTree(segmentwise)
+    reference_tree = cKDTree(reference)
+    forward = {
+        "segmentwise": (reference_tree.query(segmentwise, workers=-1)[0] * scale, own),
+        "baseline": (
+            reference_tree.query(baseline, workers=-1)[0] * scale,
+            own[tree.query(baseline, workers=-1)[1]],
+        ),
+    }
+    backward_segmentwise, nearest = tree.query(reference, workers=-1)
+    backward_baseline = cKDTree(baseline).query(reference, workers=-1)[0]
+    backward_region = own[nearest]
+
+    def sums(distances, region):
+        return (
+            np.bincount(region, distances, len(regions)),
+            np.bincount(region, minlength=len(regions)),
+        )
+
+    forward_sums = {name: sums(*values) for name, values in forward.items()}
+    backward_counts = np.bincount(backward_region, minlength=len(regions))
+    backward_sums = {
+        name: np.bincount(backward_region, distances * scale, len(regions))
+        for name, distances in (
+            ("segmentwise", backward_segmentwise),
+            ("baseline", backward_baseline),
+        )
+    }
+
+    def mean(total, count):
+        return float(total / count) if count else None
+
+    result = []
+    for region, number in enumerate(numbers):
+        forward_figures = {
+            "points": {name: int(forward_sums[name][1][region]) for name in forward_sums},
+            **{
+                name: mean(forward_sums[name][0][region], forward_sums[name][1][region])
+                for name in forward_sums
+            },
+            "difference": float(
+                forward_sums["segmentwise"][0][region] / len(segmentwise)
+                - forward_sums["baseline"][0][region] / len(baseline)
+            ),
+        }
+        count = int(backward_counts[region])
+        backward_figures = {
+            "points": count,
+            **{name: mean(backward_sums[name][region], count) for name in backward_sums},
+            "difference": float(
+                (backward_sums["segmentwise"][region] - backward_sums["baseline"][region])
+                / len(reference)
+            ),
+        }
+        result.append(
+            {
+                "match": int(number),
+                "reconstruction_to_reference": forward_figures,
+                "reference_to_reconstruction": backward_figures,
+            }
+        )
+    return result

@@ -12,6 +12,7 @@ import numpy as np
 from otmorph.io.artifacts import read_npz, write_json
 from otmorph.io.images import write_png
 from otmorph.plants.evaluate import (
+    differences_by_match,
     distance_statistics,
     nearest_distances,
     nearest_neighbour_statistics,
@@ -55,7 +56,10 @@ def evaluate_sequence(
     (the sequence's bounding box scaled so its longest side is 1). With
     ``truths`` (synthetic sequences) both are also compared with the
     generator's noise-free points at that time, and the scan itself with them
-    (the noise floor).
+    (the noise floor). Per reconstruction, ``by_match`` says where the
+    difference between the two lies, by match of the pair's transport
+    (:func:`otmorph.plants.evaluate.differences_by_match`); where the
+    segment-wise one loses a distance, the log names the match that loses most.
     """
     started = time.perf_counter()
     arrays = read_npz(aligned)
@@ -87,7 +91,8 @@ def evaluate_sequence(
     records, picture_rows, baseline_solves = [], [], []
     for index in range(1, count - 1):
         t = (times[index] - times[index - 1]) / (times[index + 1] - times[index - 1])
-        segmentwise = interpolate(PointPairs.from_arrays(read_npz(transports[index - 1])), t)
+        pairs = PointPairs.from_arrays(read_npz(transports[index - 1]))
+        segmentwise = interpolate(pairs, t)
         whole, baseline_records = transport_matches(
             clouds[index - 1],
             clouds[index + 1],
@@ -119,6 +124,7 @@ def evaluate_sequence(
                 forward["baseline"], nearest_distances(scan, baseline), scale
             ),
         }
+        record["by_match"] = differences_by_match(segmentwise, pairs.match, baseline, scan, scale)
         if truths is not None:
             truth = read_npz(truths[index])
             exact = _in_aligned_frame(
@@ -130,6 +136,7 @@ def evaluate_sequence(
                 "scan": nearest_neighbour_statistics(scan, exact, scale),
             }
         records.append(record)
+        _log_losses(record)
         picture_rows.append(
             (
                 scan,
@@ -180,6 +187,33 @@ def evaluate_sequence(
         time.perf_counter() - started,
         better,
     )
+
+
+def _log_losses(record):
+    """Log, for each distance the segment-wise reconstruction loses, the match that loses most."""
+    for distance in ("reconstruction_to_reference", "reference_to_reconstruction"):
+        segmentwise = record["segmentwise"][distance]["mean"]
+        baseline = record["baseline"][distance]["mean"]
+        if segmentwise <= baseline:
+            continue
+        worst = max(record["by_match"], key=lambda entry: entry[distance]["difference"])
+        figures = worst[distance]
+        stage_logger().warning(
+            "scan %d, %s: segment-wise %.4g against the baseline's %.4g; most of it near "
+            "match %d (+%.4g of the difference; there segment-wise %s, baseline %s)",
+            record["scan"],
+            distance.replace("_", " "),
+            segmentwise,
+            baseline,
+            worst["match"],
+            figures["difference"],
+            _figure(figures["segmentwise"]),
+            _figure(figures["baseline"]),
+        )
+
+
+def _figure(value):
+    return "—" if value is None else f"{value:.4g}"
 
 
 def _in_aligned_frame(points, displacement, origin, transform):
