@@ -27,7 +27,10 @@ Beside them, per synthetic case, the segmentation's purity on each scan (share
 of points whose segment's most common organ is their own) and its segment and
 organ counts.
 
-Writes ``benchmarks/output/correspondence.md`` (the table) and ``.json``.
+Writes ``benchmarks/output/correspondence.md`` (the table) and ``.json``; the
+``.json`` also holds, per case, ``by match``: where otmorph and one global OT
+differ, by match (:func:`otmorph.plants.evaluate.differences_by_match`, as
+the workflow's evaluation has it).
 
 ``--candidates`` also runs every unlabelled case once per matching candidate
 (walk, assignment, flow; each forced alone, everything else as chosen) and
@@ -64,7 +67,12 @@ from otmorph.config import validate_config
 from otmorph.io.scans import load_scan
 from otmorph.io.segmentation import segmentation_arrays
 from otmorph.plants.correspondence import CANDIDATES, correspond_with_settings
-from otmorph.plants.evaluate import contingency_table, global_exact_pairs, nearest_distances
+from otmorph.plants.evaluate import (
+    contingency_table,
+    differences_by_match,
+    global_exact_pairs,
+    nearest_distances,
+)
 from otmorph.plants.interpolate import interpolate
 from otmorph.plants.segment import segment_with_settings
 from otmorph.plants.segment_transport import TransportSettings, transport_matches
@@ -515,14 +523,20 @@ def run_case(case: Case, by_candidate: bool = False) -> dict:
     scale = 1.0 / float(np.max(np.ptp(everything, axis=0)))
     row = {"case": case.name}
     started = time.perf_counter()
-    reconstruction, result, segmentations, skeleton = segmentwise(case, t)
+    pairs = []
+    reconstruction, result, segmentations, skeleton = segmentwise(case, t, pairs_out=pairs)
     row["seconds"] = time.perf_counter() - started
     row["otmorph"] = measure(reconstruction, case.truth, scale)
     row["chosen"] = result.chosen
     row["skeleton"] = skeleton
     row["ratio_to_global"] = result.ratio
     row["candidates"] = {k: v["cost"] for k, v in result.scores.items()}
-    row["global OT"] = measure(global_ot(case, t), case.truth, scale)
+    baseline = global_ot(case, t)
+    row["global OT"] = measure(baseline, case.truth, scale)
+    # where otmorph and one global OT differ, by match (as the workflow's evaluation has it)
+    row["by match"] = differences_by_match(
+        reconstruction, pairs[0].match, baseline, case.truth, scale
+    )
     row["hold"] = measure(case.points[0] if t <= 0.5 else case.points[1], case.truth, scale)
     if case.names is not None:
         row["true"] = measure(segmentwise(case, t, truth_correspondence=True)[0], case.truth, scale)
