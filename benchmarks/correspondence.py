@@ -534,9 +534,12 @@ def run_case(case: Case, by_candidate: bool = False) -> dict:
     baseline = global_ot(case, t)
     row["global OT"] = measure(baseline, case.truth, scale)
     # where otmorph and one global OT differ, by match (as the workflow's evaluation has it)
-    row["by match"] = differences_by_match(
-        reconstruction, pairs[0].match, baseline, case.truth, scale
-    )
+    row["by match"] = [
+        {"kind": result.matches[entry["match"]].kind, **entry}
+        for entry in differences_by_match(
+            reconstruction, pairs[0].match, baseline, case.truth, scale
+        )
+    ]
     row["hold"] = measure(case.points[0] if t <= 0.5 else case.points[1], case.truth, scale)
     if case.names is not None:
         row["true"] = measure(segmentwise(case, t, truth_correspondence=True)[0], case.truth, scale)

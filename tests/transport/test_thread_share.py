@@ -2,8 +2,11 @@
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
-from otmorph.transport import ThreadShare, priced_sinkhorn, sparse_sinkhorn
+from otmorph.transport import ThreadShare, priced_sinkhorn, query_threads, sparse_sinkhorn
+from otmorph.transport import _dual_bound as dual_bound_module
+from otmorph.transport import _priced_sinkhorn as priced_module
 from otmorph.transport import _sinkhorn as sinkhorn_module
 
 
@@ -48,16 +51,52 @@ def _leaf(rng, n, m):
     return x, y
 
 
-def test_the_priced_route_asks_before_every_run_and_its_bytes_do_not_change(rng, monkeypatch):
+def test_the_priced_route_asks_before_every_run_and_certificate_and_its_bytes_do_not_change(
+    rng, monkeypatch
+):
     monkeypatch.setattr(sinkhorn_module, "PARALLEL_EDGES", 0)  # thread even this small problem
     x, y = _leaf(rng, 500, 600)
     alone = priced_sinkhorn(x, y, threads=1)
+    # the certificates' k-d tree queries run on the share's answer of the moment
+    asked_by_queries = []
+
+    class _Tree(cKDTree):
+        def query(self, *arguments, **options):
+            asked_by_queries.append(options["workers"])
+            return super().query(*arguments, **options)
+
+    certificates = []
+
+    def counted(*arguments, **options):
+        certificates.append(len(share.answers) - 1)  # asked just before the call
+        return dual_bound_module.certificate(*arguments, **options)
+
+    monkeypatch.setattr(dual_bound_module, "cKDTree", _Tree)
+    monkeypatch.setattr(priced_module, "certificate", counted)
     share = _ChangingShare()
     shared = priced_sinkhorn(x, y, threads=share)
-    assert len(share.answers) == shared.diagnostics["rounds"] > 1
+    assert len(share.answers) == shared.diagnostics["rounds"] + len(certificates)
+    assert shared.diagnostics["rounds"] > 1 and certificates
     assert set(share.answers) == {1, 2, 3}
+    # each certificate's queries took the answer given just before it; lifted queries made
+    # outside a certificate (the coarse guide's) keep one thread
+    given = {share.answers[asked] for asked in certificates}
+    assert given <= set(asked_by_queries) <= given | {1}
     assert shared.plan.data.tobytes() == alone.plan.data.tobytes()
     assert shared.diagnostics == alone.diagnostics
+
+
+def test_query_threads_are_scoped_and_checked():
+    assert dual_bound_module._QUERY_WORKERS.get() == 1
+    with query_threads(3):
+        assert dual_bound_module._QUERY_WORKERS.get() == 3
+        with pytest.raises(RuntimeError), query_threads(2):
+            raise RuntimeError("a certificate failed")
+        assert dual_bound_module._QUERY_WORKERS.get() == 3
+    assert dual_bound_module._QUERY_WORKERS.get() == 1
+    for count in (0, -1, 1.5, True, None):
+        with pytest.raises(ValueError, match="count"), query_threads(count):
+            pass
 
 
 def test_plain_sinkhorn_takes_a_share_too(rng, monkeypatch):

@@ -46,10 +46,12 @@ from otmorph.transport import (
     c_transform,
     plan_pairs,
     priced_sinkhorn,
+    query_threads,
     relative_gap,
     solve_exact,
     sparse_network_simplex,
     sparse_sinkhorn,
+    threads_now,
 )
 
 SOLVERS = ("auto", "network_simplex", "sinkhorn", "priced_sinkhorn")
@@ -290,13 +292,14 @@ def _solve_crossing(points_p, points_q, problems, alone, price, settings, thread
     upper_alone = float(np.sum(group_mass * np.array(upper)))
     duals = None
     if all(potential is not None for potential in potentials):
-        duals = _group_duals(
-            [points_p[source] for source in sources],
-            [points_q[target] for target in targets],
-            potentials,
-            group_mass,
-            price,
-        )
+        with query_threads(threads_now(threads)):
+            duals = _group_duals(
+                [points_p[source] for source in sources],
+                [points_q[target] for target in targets],
+                potentials,
+                group_mass,
+                price,
+            )
         summary["groups_lower_bound"] = duals.lower_bound
         if not duals.crossing_pays:
             # the groups' plans solve the joint problem, certified by their own bounds

@@ -13,6 +13,7 @@ Public API::
     round_plan(plan)                                    -> RoundedPairs (T̂)
     plan_pairs(plan)                                    -> RoundedPairs (a basic plan's own)
     ThreadShare(total)                                  -> threads shared by concurrent solves
+    query_threads(count)                                -> context: threads of c-transform queries
 
 Implementations live in private modules and are re-exported here.
 """
@@ -21,6 +22,7 @@ from otmorph.transport._cloud_problem import GUIDES, InfeasibleSupportError
 from otmorph.transport._coarse_guide import guided_positions
 from otmorph.transport._dual_bound import (
     c_transform,
+    query_threads,
     relative_gap,
     squared_euclidean_lower_bound,
 )
@@ -34,7 +36,7 @@ from otmorph.transport._sinkhorn import (
 )
 from otmorph.transport._sparse_exact import SparseExactResult, sparse_network_simplex
 from otmorph.transport._support import Support, knn_support, support_is_feasible
-from otmorph.transport._thread_share import ThreadShare
+from otmorph.transport._thread_share import ThreadShare, threads_now
 from otmorph.transport._weights import check_weights
 
 __all__ = [
@@ -55,6 +57,7 @@ __all__ = [
     "knn_support",
     "plan_pairs",
     "priced_sinkhorn",
+    "query_threads",
     "relative_gap",
     "round_plan",
     "solve_exact",
@@ -62,4 +65,5 @@ __all__ = [
     "sparse_sinkhorn",
     "squared_euclidean_lower_bound",
     "support_is_feasible",
+    "threads_now",
 ]

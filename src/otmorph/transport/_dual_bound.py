@@ -17,12 +17,15 @@ fitted to its own part of the potential.
 
 from __future__ import annotations
 
+import contextvars
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from otmorph.transport._support import sorted_unique
+from otmorph.transport._thread_share import _is_count
 
 # a pair enters a support when its reduced cost is below −this × the plan's cost
 PRICING_TOLERANCE = 1e-12
@@ -234,7 +237,7 @@ class _LiftedTree:
 
     def nearest(self, points, count):
         """(len(points), count) indices of the least reduced costs."""
-        _, nearest = self.tree.query(self._queries(points), k=count, workers=-1)
+        _, nearest = self.tree.query(self._queries(points), k=count, workers=_QUERY_WORKERS.get())
         return np.asarray(nearest).reshape(len(points), count)
 
     def least(self, points, count, below=None):
@@ -263,7 +266,7 @@ class _LiftedTree:
                 continue
             bound = float(np.sqrt(radius[chunk[-1]]))
             _, found = self.tree.query(
-                queries[chunk], k=count, distance_upper_bound=bound, workers=-1
+                queries[chunk], k=count, distance_upper_bound=bound, workers=_QUERY_WORKERS.get()
             )
             found = np.asarray(found).reshape(len(chunk), count)
             hit = found < len(self.others)
@@ -290,6 +293,24 @@ class _LiftedTree:
 # into this many runs of similar radius (cKDTree takes one bound a query call)
 _PRUNING_MARGIN = 1e-9
 _PRUNING_CHUNKS = 16
+# Threads of each lifted query call: the solve's own share (query_threads), not every core.
+# A transform makes hundreds of calls (blocks × chunks) and cKDTree starts its threads anew
+# in each; with all cores each, two solves side by side ran 4 threads on 2 cores (tomato4d
+# days 3 → 5's transport 36–40 s against 29 s with one each; docs/benchmarks.md, stop 47).
+# The neighbours found do not depend on it.
+_QUERY_WORKERS = contextvars.ContextVar("lifted_query_workers", default=1)
+
+
+@contextmanager
+def query_threads(count: int):
+    """Run the lifted queries of this block (in this thread) on ``count`` threads each."""
+    if not _is_count(count):
+        raise ValueError(f"count: expected an integer ≥ 1, received {count!r}")
+    token = _QUERY_WORKERS.set(count)
+    try:
+        yield
+    finally:
+        _QUERY_WORKERS.reset(token)
 
 
 def _grouped_neighbours(points, others, potential, count, detrend, grouped_columns):

@@ -71,7 +71,12 @@ from scipy import sparse
 from scipy.spatial import cKDTree
 
 from otmorph.transport._cloud_problem import cloud_problem
-from otmorph.transport._dual_bound import PRICING_TOLERANCE, certificate, relative_gap
+from otmorph.transport._dual_bound import (
+    PRICING_TOLERANCE,
+    certificate,
+    query_threads,
+    relative_gap,
+)
 from otmorph.transport._sinkhorn import _epsilon_stages, _Kernel, _run_stages
 from otmorph.transport._support import Support, morton_north_west_corner, with_pairs
 from otmorph.transport._thread_share import ThreadShare, check_threads, threads_now
@@ -291,7 +296,8 @@ def priced_sinkhorn(
             # after fewer iterations the bound can be far lower (whole clouds, first priced at
             # 10 × pricing_tol: 165.0 against 170.5 after the polish), so where the polished
             # plan misses max_gap, its potentials are certified once more.
-            bound = certificate(x, y, a, b, g, True, grouped_columns)
+            with query_threads(threads_now(threads)):
+                bound = certificate(x, y, a, b, g, True, grouped_columns)
             lower, certified = _best(bound, lower, certified)
             estimate = relative_gap(_normalised_cost(support, values, a), lower)
             rounds[-1].update(lower_bound=lower, estimated_gap=estimate)
@@ -321,7 +327,8 @@ def priced_sinkhorn(
                 refinement = "not converged"
                 break
             if relative_gap(upper, lower) > max_gap:
-                bound = certificate(x, y, a, b, g, True, grouped_columns)
+                with query_threads(threads_now(threads)):
+                    bound = certificate(x, y, a, b, g, True, grouped_columns)
                 lower, certified = _best(bound, lower, certified)
             rounds[-1].update(lower_bound=lower, upper_bound=upper)
             if relative_gap(upper, lower) <= max_gap:
@@ -354,7 +361,8 @@ def priced_sinkhorn(
         epsilon = max(epsilon / 2 ** _halvings(seen, max_gap), smallest)
         stages = [epsilon]
     if refinement == "not converged":  # every other end certified the last potentials
-        bound = certificate(x, y, a, b, g, True, grouped_columns)
+        with query_threads(threads_now(threads)):
+            bound = certificate(x, y, a, b, g, True, grouped_columns)
         lower, certified = _best(bound, lower, certified)
     gap = relative_gap(upper, lower)
     converged = run.error <= tol
