@@ -217,7 +217,7 @@ def differences_by_match(
     if not scale > 0:
         raise ValueError(f"scale: expected > 0, received {scale}")
     numbers, own = np.unique(matches, return_inverse=True)
-    regions = np.arange(len(numbers))
+    count = len(numbers)
     tree = cKDTree(segmentwise)
     reference_tree = cKDTree(reference)
     forward = {
@@ -233,14 +233,14 @@ def differences_by_match(
 
     def sums(distances, region):
         return (
-            np.bincount(region, distances, len(regions)),
-            np.bincount(region, minlength=len(regions)),
+            np.bincount(region, distances, count),
+            np.bincount(region, minlength=count),
         )
 
     forward_sums = {name: sums(*values) for name, values in forward.items()}
-    backward_counts = np.bincount(backward_region, minlength=len(regions))
+    backward_counts = np.bincount(backward_region, minlength=count)
     backward_sums = {
-        name: np.bincount(backward_region, distances * scale, len(regions))
+        name: np.bincount(backward_region, distances * scale, count)
         for name, distances in (
             ("segmentwise", backward_segmentwise),
             ("baseline", backward_baseline),
@@ -263,10 +263,10 @@ def differences_by_match(
                 - forward_sums["baseline"][0][region] / len(baseline)
             ),
         }
-        count = int(backward_counts[region])
+        inside = int(backward_counts[region])
         backward_figures = {
-            "points": count,
-            **{name: mean(backward_sums[name][region], count) for name in backward_sums},
+            "points": inside,
+            **{name: mean(backward_sums[name][region], inside) for name in backward_sums},
             "difference": float(
                 (backward_sums["segmentwise"][region] - backward_sums["baseline"][region])
                 / len(reference)

@@ -293,11 +293,11 @@ class _LiftedTree:
 # into this many runs of similar radius (cKDTree takes one bound a query call)
 _PRUNING_MARGIN = 1e-9
 _PRUNING_CHUNKS = 16
-# Threads of each lifted query call: the solve's own share (query_threads), not every core.
-# A transform makes hundreds of calls (blocks × chunks) and cKDTree starts its threads anew
-# in each; with all cores each, two solves side by side ran 4 threads on 2 cores (tomato4d
-# days 3 → 5's transport 36–40 s against 29 s with one each; docs/benchmarks.md, stop 47).
-# The neighbours found do not depend on it.
+# Threads of each lifted query call: the solve's own share (query_threads; one outside it),
+# not every core. A transform makes hundreds of calls (blocks × chunks) and cKDTree starts
+# its threads anew in each; with all cores each, two solves side by side ran 4 threads on
+# 2 cores (tomato4d's transport on 2 cores, days 3 → 5 48 / 47 → 42 / 44 s, 1 → 5
+# 157 / 147 → 136 / 135 s; docs/benchmarks.md, stop 47). The neighbours do not depend on it.
 _QUERY_WORKERS = contextvars.ContextVar("lifted_query_workers", default=1)
 
 
