@@ -247,8 +247,8 @@ def differences_by_match(
         )
     }
 
-    def mean(total, count):
-        return float(total / count) if count else None
+    def mean(total, points):
+        return float(total / points) if points else None
 
     result = []
     for region, number in enumerate(numbers):

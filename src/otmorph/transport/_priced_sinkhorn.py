@@ -252,6 +252,12 @@ def priced_sinkhorn(
     certified = None  # the certificate of the best bound so far
     refinement = "not refined"
     x, y = problem.x, problem.y
+
+    def certify(potential_y):
+        """The certificate of ``potential_y``, its queries on this solve's share of threads."""
+        with query_threads(threads_now(threads)):
+            return certificate(x, y, a, b, potential_y, True, grouped_columns)
+
     trees = None  # the clouds' k-d trees for local pricing, built when first needed
     relaxation = 1.0  # ω, carried from run to run
     while True:  # one ε level
@@ -296,8 +302,7 @@ def priced_sinkhorn(
             # after fewer iterations the bound can be far lower (whole clouds, first priced at
             # 10 × pricing_tol: 165.0 against 170.5 after the polish), so where the polished
             # plan misses max_gap, its potentials are certified once more.
-            with query_threads(threads_now(threads)):
-                bound = certificate(x, y, a, b, g, True, grouped_columns)
+            bound = certify(g)
             lower, certified = _best(bound, lower, certified)
             estimate = relative_gap(_normalised_cost(support, values, a), lower)
             rounds[-1].update(lower_bound=lower, estimated_gap=estimate)
@@ -327,8 +332,7 @@ def priced_sinkhorn(
                 refinement = "not converged"
                 break
             if relative_gap(upper, lower) > max_gap:
-                with query_threads(threads_now(threads)):
-                    bound = certificate(x, y, a, b, g, True, grouped_columns)
+                bound = certify(g)
                 lower, certified = _best(bound, lower, certified)
             rounds[-1].update(lower_bound=lower, upper_bound=upper)
             if relative_gap(upper, lower) <= max_gap:
@@ -361,8 +365,7 @@ def priced_sinkhorn(
         epsilon = max(epsilon / 2 ** _halvings(seen, max_gap), smallest)
         stages = [epsilon]
     if refinement == "not converged":  # every other end certified the last potentials
-        with query_threads(threads_now(threads)):
-            bound = certificate(x, y, a, b, g, True, grouped_columns)
+        bound = certify(g)
         lower, certified = _best(bound, lower, certified)
     gap = relative_gap(upper, lower)
     converged = run.error <= tol
